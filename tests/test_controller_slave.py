@@ -10,9 +10,11 @@ import pytest
 
 from fmus.common.ports import INPUT, OUTPUT, PARAMETER
 from fmus.controller import ControllerParams, StateTrackingController
+from fmus.controller.output_parameters import OutputParams
+from fmus.controller.output_tracking import OutputTrackingController
 from fmus.controller.parameters import SPECS
 from fmus.controller.ports import PORTS
-from fmus.controller.slave import MRACController
+from fmus.controller.slave import E_TILDE, MRACController
 from fmus.controller.state_tracking import OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS
 
 INPUTS = dict(
@@ -57,10 +59,10 @@ def test_ports_declare_every_parameter_input_and_output() -> None:
     names = [p.name for p in PORTS]
     assert len(names) == len(set(names))
     assert [p.name for p in PORTS if p.causality == INPUT] == list(PLANT_INPUTS + REFERENCE_INPUTS)
-    assert [p.name for p in PORTS if p.causality == OUTPUT] == OUTPUTS
+    assert [p.name for p in PORTS if p.causality == OUTPUT] == OUTPUTS + list(E_TILDE)
     assert [p.name for p in PORTS if p.causality == PARAMETER] == [s.name for s in SPECS]
     law = next(p for p in PORTS if p.name == "law")
-    assert law.kind == "String" and set(law.choices) == {"mrac", "mrac-pp"}
+    assert law.kind == "String" and set(law.choices) == {"mrac", "mrac-pp", "mrac-output", "mrac-pp-output"}
     assert all(p.unit for p in PORTS if p.kind == "Real")
 
 
@@ -166,14 +168,20 @@ def test_built_fmu_matches_the_pure_controller(tmp_path: Path) -> None:
     assert math.isfinite(float(res["K_norm"][-1]))
 
 
-def test_declared_output_dependencies_are_truthful() -> None:
+@pytest.mark.parametrize("law", ["mrac-pp", "mrac-pp-output"])
+def test_declared_output_dependencies_are_truthful(law: str) -> None:
     """Perturbing an input changes no output that is declared independent of it (at t0 and after a step)."""
     deps = {p.name: p.depends_on for p in PORTS if p.causality == OUTPUT}
     plant = {n: INPUTS[n] for n in PLANT_INPUTS}
     ref = {n: INPUTS[n] for n in REFERENCE_INPUTS}
 
+    def make() -> StateTrackingController | OutputTrackingController:
+        if law == "mrac-pp-output":  # x_ref(t0) at the plant's state: e~(t0) = 0 is inside (32)
+            return OutputTrackingController(OutputParams.paper(law=law, K_hat0_scale=1.0))
+        return StateTrackingController(ControllerParams.paper(law=law, x_ref0_source="parameter"))
+
     def run(name: str | None) -> dict[str, float]:
-        c = StateTrackingController(ControllerParams.paper(x_ref0_source="parameter"))
+        c = make()
         c.outputs(0.0, plant, ref)
         c.advance(0.0, 0.01)
         p, r = dict(plant), dict(ref)
@@ -187,6 +195,9 @@ def test_declared_output_dependencies_are_truthful() -> None:
     for name in PLANT_INPUTS + REFERENCE_INPUTS:
         moved = run(name)
         for out, dep in deps.items():
-            if dep != ("*",) and name not in dep:
+            if out in base and dep != ("*",) and name not in dep:
                 assert moved[out] == base[out], (name, out)
-    assert run("x_user")["F_X"] != base["F_X"]  # the reference reaches the forces
+    if law == "mrac-pp-output":  # (14)/(38): u(t_k) sees y_cmd only through e_y,I, i.e. after a step
+        assert run("x_user")["F_X"] == base["F_X"]
+    else:
+        assert run("x_user")["F_X"] != base["F_X"]  # the reference reaches the forces

@@ -111,26 +111,32 @@ def check_matching(label: str, residual: float, tol: float) -> None:
         )
 
 
-def check_rate(A_transient: np.ndarray, A_ref: np.ndarray) -> tuple[float, float]:
-    """Refuse Re lambda_max(A_transient) >= Re lambda_min(A_ref) (Thm III.1); return both."""
+def check_rate(
+    A_transient: np.ndarray,
+    A_ref: np.ndarray,
+    names: tuple[str, str] = ("A_transient", "A_ref"),
+    theorem: str = "III.1",
+) -> tuple[float, float]:
+    """Refuse Re lambda_max(A_transient) >= Re lambda_min(A_ref) (Thms III.1, III.2); return both."""
     a, b = max_real_eig(A_transient), min_real_eig(A_ref)
+    tr, ref = names
     if not a < b:
         raise ValueError(
-            f"A_transient: Re lambda_max(A_transient) = {a:.6g} >= Re lambda_min(A_ref) = {b:.6g} "
-            f"(by {a - b:.6g}): Thm III.1 requires Re lambda_max(A_transient) < Re lambda_min(A_ref)"
+            f"{tr}: Re lambda_max({tr}) = {a:.6g} >= Re lambda_min({ref}) = {b:.6g} "
+            f"(by {a - b:.6g}): Thm {theorem} requires Re lambda_max({tr}) < Re lambda_min({ref})"
         )
     return a, b
 
 
-def check_initial_gain(K_g0: np.ndarray, K_e: np.ndarray, scale: float) -> None:
-    """Refuse K_g(t0) = 0 or K_g(t0) = K_e (Thm III.1 requires both to differ)."""
+def check_initial_gain(K_g0: np.ndarray, K_e: np.ndarray, scale: float, theorem: str = "III.1") -> None:
+    """Refuse K_g(t0) = 0 or K_g(t0) = K_e (Thms III.1, III.2 require both to differ)."""
     n0, ne = float(np.linalg.norm(K_g0)), float(np.linalg.norm(K_e))
     if n0 == 0.0:
-        raise ValueError(f"K_g0_scale = {scale!r}: ||K_g(t0)||_F = 0: Thm III.1 requires K_g(t0) != 0")
+        raise ValueError(f"K_g0_scale = {scale!r}: ||K_g(t0)||_F = 0: Thm {theorem} requires K_g(t0) != 0")
     d = float(np.linalg.norm(K_g0 - K_e))
     if d <= 1e-12 * max(ne, 1.0):
         raise ValueError(
-            f"K_g0_scale = {scale!r}: ||K_g(t0) - K_e||_F = {d:.3g}: Thm III.1 requires K_g(t0) != K_e "
+            f"K_g0_scale = {scale!r}: ||K_g(t0) - K_e||_F = {d:.3g}: Thm {theorem} requires K_g(t0) != K_e "
             f"(with K_g(t0) = K_e, V_g = 0 and (30) never moves K_g)"
         )
 

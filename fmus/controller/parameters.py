@@ -22,14 +22,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-Value = float | str
+from .output_specs import OUTPUT_SPECS
+from .specs import Spec, Value, matrix_of, vector_of
+from .specs import matrix_specs as _matrix
+from .specs import vector_specs as _vector
 
-#: The state-tracking laws of this phase; "mrac-output" and "mrac-pp-output" (Thms II.2, III.2) come later.
-LAWS = ("mrac", "mrac-pp")
+#: The state-tracking laws (Thms II.1, III.1) and the output-tracking laws (Thms II.2, III.2).
+LAWS = ("mrac", "mrac-pp", "mrac-output", "mrac-pp-output")
+#: The laws of :mod:`.output_tracking`.
+OUTPUT_LAWS = ("mrac-output", "mrac-pp-output")
 
 #: String parameters and their allowed values (first = default).
 CHOICES: dict[str, tuple[str, ...]] = {
-    "law": ("mrac-pp", "mrac"),
+    "law": ("mrac-pp", "mrac", "mrac-output", "mrac-pp-output"),
     "barrier": ("joint", "split"),
     "pp_gradient": ("printed", "lyapunov"),
     "K_g_structure": ("full", "block"),
@@ -37,7 +42,8 @@ CHOICES: dict[str, tuple[str, ...]] = {
 }
 
 _CHOICE_TEXT = {
-    "law": "adaptive law: 'mrac' (Thm II.1, laws 7-8) or 'mrac-pp' (Thm III.1, laws 23, 29-30)",
+    "law": "adaptive law: 'mrac' (Thm II.1, laws 7-8), 'mrac-pp' (Thm III.1, laws 23, 29-30), 'mrac-output' "
+    "(Thm II.2, laws 14-16) or 'mrac-pp-output' (Thm III.2, laws 38-40)",
     "barrier": "'joint': one barrier (66) on e^T M e with level kappa_outer^2 + kappa_inner^2; 'split': one "
     "barrier per loop, kappa_inner^2 - e_in^T M_in e_in and kappa_outer^2 - e_out^T M_out e_out",
     "pp_gradient": "'printed': eps^T [P_transient - V_e h_e' M] B as in (29)-(30); 'lyapunov': "
@@ -60,39 +66,6 @@ M_PAPER = np.array(
 
 #: Order of x_p = [theta, thetadot, x_A, z_A, xdot_A, zdot_A] (Sec IV.E).
 STATE_NAMES = ("theta", "q", "x", "z", "vx", "vz")
-
-
-@dataclass(frozen=True)
-class Spec:
-    """One parameter: FMI name, default, unit, description (and allowed values of a String)."""
-
-    name: str
-    default: Value
-    unit: str
-    description: str
-    choices: tuple[str, ...] = ()
-
-
-def matrix_names(base: str, rows: int, cols: int) -> list[str]:
-    """Structured 1-based names ``base[i,j]`` in row-major order."""
-    return [f"{base}[{i + 1},{j + 1}]" for i in range(rows) for j in range(cols)]
-
-
-def vector_names(base: str, n: int) -> list[str]:
-    """Structured 1-based names ``base[k]``."""
-    return [f"{base}[{k + 1}]" for k in range(n)]
-
-
-def _matrix(base: str, value: np.ndarray, unit: str, text: str) -> list[Spec]:
-    rows, cols = value.shape
-    names = matrix_names(base, rows, cols)
-    values = value.ravel()
-    return [Spec(n, float(v), unit, f"{text}, entry {n[len(base) :]}") for n, v in zip(names, values, strict=True)]
-
-
-def _vector(base: str, value: list[float], unit: str, text: str) -> list[Spec]:
-    names = vector_names(base, len(value))
-    return [Spec(n, float(v), unit, f"{text}, entry {n[len(base) :]}") for n, v in zip(names, value, strict=True)]
 
 
 def _specs() -> tuple[Spec, ...]:
@@ -145,22 +118,14 @@ def _specs() -> tuple[Spec, ...]:
     return tuple(s)
 
 
-#: Every parameter of the controller, in declaration order.
-SPECS: tuple[Spec, ...] = _specs()
+#: Every parameter of the controller, in declaration order: state tracking (Table 1), then output tracking (Table 2).
+SPECS: tuple[Spec, ...] = _specs() + OUTPUT_SPECS
 _BY_NAME = {p.name: p for p in SPECS}
 
 
 def default_values() -> dict[str, Value]:
     """Name -> default value of every parameter."""
     return {p.name: p.default for p in SPECS}
-
-
-def _matrix_of(values: Mapping[str, Value], base: str, rows: int, cols: int) -> np.ndarray:
-    return np.array([float(values[n]) for n in matrix_names(base, rows, cols)]).reshape(rows, cols)
-
-
-def _vector_of(values: Mapping[str, Value], base: str, n: int) -> np.ndarray:
-    return np.array([float(values[k]) for k in vector_names(base, n)])
 
 
 @dataclass(frozen=True)
@@ -230,17 +195,17 @@ class ControllerParams:
                 raise ValueError(f"{name} = {strings[name]!r}: must be one of {', '.join(map(repr, allowed))}")
         return cls(
             **scalars,
-            K_P_outer=_matrix_of(merged, "K_P_outer", 2, 2),
-            K_D_outer=_matrix_of(merged, "K_D_outer", 2, 2),
-            K_P_transient_outer=_matrix_of(merged, "K_P_transient_outer", 2, 2),
-            K_D_transient_outer=_matrix_of(merged, "K_D_transient_outer", 2, 2),
-            M=_matrix_of(merged, "M", 6, 6),
-            Gamma_inner=_vector_of(merged, "Gamma_inner", 5),
-            Gamma_outer=_vector_of(merged, "Gamma_outer", 11),
-            Gamma_g=_vector_of(merged, "Gamma_g", 6),
-            Q=_vector_of(merged, "Q", 6),
-            Q_transient=_vector_of(merged, "Q_transient", 6),
-            x_ref0=_vector_of(merged, "x_ref0", 6),
+            K_P_outer=matrix_of(merged, "K_P_outer", 2, 2),
+            K_D_outer=matrix_of(merged, "K_D_outer", 2, 2),
+            K_P_transient_outer=matrix_of(merged, "K_P_transient_outer", 2, 2),
+            K_D_transient_outer=matrix_of(merged, "K_D_transient_outer", 2, 2),
+            M=matrix_of(merged, "M", 6, 6),
+            Gamma_inner=vector_of(merged, "Gamma_inner", 5),
+            Gamma_outer=vector_of(merged, "Gamma_outer", 11),
+            Gamma_g=vector_of(merged, "Gamma_g", 6),
+            Q=vector_of(merged, "Q", 6),
+            Q_transient=vector_of(merged, "Q_transient", 6),
+            x_ref0=vector_of(merged, "x_ref0", 6),
             **strings,
         )
 

@@ -20,8 +20,8 @@ OUTPUTS: tuple[Port, ...] = (
     real_output("u_inner", "N.m", "virtual control of the inner loop u_inner (7)/(23)"),
     real_output("u_outer_1", "N", "virtual control of the outer loop u_outer,1 (7)/(23)"),
     real_output("u_outer_2", "N", "virtual control of the outer loop u_outer,2 (7)/(23)"),
-    real_output("eMe", "1", "weighted norm e^T M e of the tracking error (21), (66)", _PLANT),
-    real_output("eMe_bound", "1", "constraint level kappa_outer^2 + kappa_inner^2 of (66)", _STATE_ONLY),
+    real_output("eMe", "1", "weighted norm e^T M e (21), (66), or e~^T M~ e~ (32), (68) for the output laws", _PLANT),
+    real_output("eMe_bound", "1", "level kappa_outer^2 + kappa_inner^2 of (66), or kappa^2 of (68)", _STATE_ONLY),
     real_output("h_e", "1", "barrier h_e (66) (split: min of the inner and outer barriers)", _PLANT),
     real_output("L_hat", "N", "estimated lift L_hat (hat coefficients of Table 1)", _AERO),
     real_output("D_hat", "N", "estimated drag D_hat (hat coefficients of Table 1)", _AERO),
@@ -38,6 +38,21 @@ OUTPUTS: tuple[Port, ...] = (
     real_output("e_vz", "m/s", "tracking error zdot - zdot_ref", _PLANT),
     real_output("eMe_inner", "1", "inner weighted norm e_inner^T M_inner e_inner (Fig 9)", _PLANT),
     real_output("eMe_outer", "1", "outer weighted norm e_outer^T M_outer e_outer (Fig 9)", _PLANT),
+) + tuple(
+    real_output(f"e_tilde[{k + 1}]", unit, f"augmented error e~ = x - x~_ref (12), (13): {text}", _PLANT)
+    for k, (unit, text) in enumerate(
+        (
+            ("rad.s", "integral of theta - theta_cmd minus its reference (0 for the state-tracking laws)"),
+            ("m.s", "integral of x_A - x_user minus its reference (0 for the state-tracking laws)"),
+            ("m.s", "integral of z_A - z_user minus its reference (0 for the state-tracking laws)"),
+            ("rad", "theta - theta_ref"),
+            ("rad/s", "thetadot - thetadot_ref"),
+            ("m", "x_A - x_ref"),
+            ("m", "z_A - z_ref"),
+            ("m/s", "xdot_A - xdot_ref"),
+            ("m/s", "zdot_A - zdot_ref"),
+        )
+    )
 )
 
 

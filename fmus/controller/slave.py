@@ -9,15 +9,22 @@ from pythonfmu.enums import Fmi2Status
 from ..common.ports import PARAMETER
 from ..common.slave import PortSlave
 from .laws import BarrierViolation
-from .parameters import ControllerParams
+from .output_parameters import OutputParams
+from .output_tracking import OutputTrackingController
+from .parameters import OUTPUT_LAWS, ControllerParams
 from .ports import PORTS
 from .state_tracking import OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, StateTrackingController
+
+#: The augmented error e~ (12), (13) of the output laws; [0_3; e] for the state-tracking laws.
+E_TILDE = tuple(f"e_tilde[{k + 1}]" for k in range(9))
+_E_STATE = ("e_theta", "e_q", "e_x", "e_z", "e_vx", "e_vz")
 
 _STATE_KEY = "__mrac_controller_state__"
 
 
 class MRACController(PortSlave):
-    """MRAC / MRAC-PP state-tracking controller of the tail-sitter (Marshall, Carter, L'Afflitto), Sec IV-V.A.
+    """MRAC / MRAC-PP controller of the tail-sitter (Marshall, Carter, L'Afflitto), Sec IV-V: state tracking
+    (Thms II.1, III.1) or output tracking (Thms II.2, III.2), by the parameter ``law``.
 
     Direct feedthrough: F_X, F_Z, M_y, theta_cmd and the diagnostics at t_k are computed from the inputs at
     t_k; doStep integrates the reference model, the transient model and the adaptive gains over the step
@@ -25,12 +32,12 @@ class MRACController(PortSlave):
     """
 
     PORTS = PORTS
-    description = "MRAC and MRAC for prescribed performance (state tracking) of a quad-biplane tail-sitter"
+    description = "MRAC and MRAC for prescribed performance (state and output tracking) of a quad-biplane tail-sitter"
     author = "tailsitter-mrac"
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        self.controller: StateTrackingController | None = None
+        self.controller: StateTrackingController | OutputTrackingController | None = None
         self._time = 0.0
         self._parameter_names = tuple(p.name for p in PORTS if p.causality == PARAMETER)
 
@@ -41,7 +48,11 @@ class MRACController(PortSlave):
         return [float(self.values[n]) for n in REFERENCE_INPUTS]  # type: ignore[arg-type]
 
     def setup(self) -> None:
-        params = ControllerParams.from_values({n: self.values[n] for n in self._parameter_names})
+        values = {n: self.values[n] for n in self._parameter_names}
+        if str(values["law"]) in OUTPUT_LAWS:
+            self._setup_output(OutputParams.from_values(values))
+            return
+        params = ControllerParams.from_values(values)
         self.controller = StateTrackingController(params)
         self._time = self.start_time
         self.controller.start(self.start_time, self._plant())
@@ -54,6 +65,28 @@ class MRACController(PortSlave):
             Fmi2Status.ok,
         )
 
+    def _setup_output(self, params: OutputParams) -> None:
+        self.controller = ctrl = OutputTrackingController(params)
+        self._time = self.start_time
+        ctrl.start(self.start_time, self._plant())
+        r = ctrl.design.report()
+        self.log(
+            f"MRACController: law = {params.common.law!r}, y = {params.output_y!r}, sign of (16)/(39) = "
+            f"{params.output_sign!r}: residuals of (11) {r['residual_riccati']:.2g}, (17) "
+            f"{r['residual_lyapunov_y']:.2g}, (37) {r['residual_lyapunov_transient']:.2g}; M~ "
+            f"({params.M_tilde_source}): max eig of A~_ref^T M~ + M~ A~_ref = {r['lmi_max']:.3g}, condition "
+            f"{r['M_condition']:.4g}",
+            Fmi2Status.ok,
+        )
+        if params.pp and r["residual_matching_e"] > params.common.matching_tol:
+            self.log(
+                f"MRACController: matching condition (36) has no exact solution: least-squares K~_e leaves a "
+                f"relative residual of {r['residual_matching_e']:.3g} (A~_ref + B~ K~_e^T has Re lambda_max = "
+                f"{r['re_max_achieved']:.4g}, not A~_transient's {r['re_max_transient']:.4g}); Thm III.2's "
+                f"guarantee does not apply, the bound is checked by simulation",
+                Fmi2Status.warning,
+            )
+
     def evaluate(self) -> None:
         ctrl = self.controller
         assert ctrl is not None
@@ -62,6 +95,12 @@ class MRACController(PortSlave):
         out = ctrl.outputs(self._time, self._plant(), self._reference())
         for name in OUTPUTS:
             self.values[name] = out[name]
+        if E_TILDE[0] in out:
+            for name in E_TILDE:
+                self.values[name] = out[name]
+        else:
+            for name, value in zip(E_TILDE, (0.0, 0.0, 0.0, *(out[n] for n in _E_STATE)), strict=True):
+                self.values[name] = value
 
     def advance(self, t: float, h: float) -> None:
         self._time = t

@@ -32,6 +32,8 @@ UNITS: dict[str, dict[str, float]] = {
     "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1},
     "rad/s2": {"rad": 1, "s": -2},
+    "rad.s": {"rad": 1, "s": 1},
+    "m.s": {"m": 1, "s": 1},
     "1/s": {"s": -1},
     "1/s2": {"s": -2},
     "kg": {"kg": 1},
