@@ -20,6 +20,14 @@ STATE_TRACKING_CLAIMS = (
 )
 
 
+#: Sec V.B claims, each checked on the two output-tracking runs.
+OUTPUT_TRACKING_CLAIMS = (
+    "MRAC-PP (Thm III.2) keeps e~^T M~ e~ below kappa^2 = 35 over the whole 95 s of (67)",
+    "no simulation with the classical law (Thm II.2) could be completed on (67)",
+    "the thrust does not exceed 40 N (Fig. 15)",
+)
+
+
 @dataclass
 class Claim:
     """One claim of the paper and what the runs show."""
@@ -91,6 +99,35 @@ def state_tracking_claims(mrac: dict, pp: dict) -> list[Claim]:
     return claims
 
 
+def output_tracking_claims(mrac: dict, pp: dict) -> list[Claim]:
+    """Check the claims of Sec V.B on the metrics of a classical and a PP output-tracking run."""
+    held_until = pp.get("first_violation_time") or pp.get("final_time")
+    pp_held = bool(pp.get("completed")) and pp.get("bound_violated") is False
+    claims = [
+        Claim(
+            OUTPUT_TRACKING_CLAIMS[0],
+            pp_held,
+            f"MRAC-PP {_span(pp)}; bound held until t = {_fmt(held_until)} s; {pp.get('stop_reason')}",
+        )
+    ]
+    claims.append(
+        Claim(
+            OUTPUT_TRACKING_CLAIMS[1],
+            not bool(mrac.get("completed")),
+            f"classical {_span(mrac)}: {mrac.get('stop_reason')}",
+        )
+    )
+    peak = pp.get("peak_thrust")
+    claims.append(
+        Claim(
+            OUTPUT_TRACKING_CLAIMS[2],
+            None if peak is None or not pp.get("completed") else peak <= 40.0,
+            f"peak T_upper + T_lower of MRAC-PP {_fmt(peak)} N" + ("" if pp.get("completed") else " (run incomplete)"),
+        )
+    )
+    return claims
+
+
 def paper_rows(section: str) -> dict[str, dict]:
     """The paper's numbers for a section (``V.A`` or ``V.B``), keyed as the metrics table expects."""
     return {k: v for k, v in PAPER_NUMBERS.items() if section in k}
@@ -110,7 +147,10 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
     scenario = any_run.scenario
     assert scenario is not None
     figs = scenario_figures(scenario, {law.upper(): res for law, res in results.items()}, out)
-    lines = [f"# {scenario.name} (paper Sec. {scenario.section}), preset {any_run.preset}", ""]
+    title = f"# {scenario.name} (paper Sec. {scenario.section}), preset {any_run.preset}"
+    if any_run.diagnostic is not None:
+        title += f", diagnostic {any_run.diagnostic.name}"
+    lines = [title, ""]
     lines.append(f"Communication step {any_run.step} s, stop time {any_run.stop_time} s.")
     lines.append("")
     table_rows = {law.upper(): m for law, m in metrics.items()}
@@ -121,6 +161,12 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
     if scenario.figures == "state-tracking" and {"mrac", "mrac-pp"} <= set(metrics):
         lines += ["", "## The paper's claims", ""]
         lines += [c.line() for c in state_tracking_claims(metrics["mrac"], metrics["mrac-pp"])]
+    if scenario.figures == "output-tracking" and {"mrac-output", "mrac-pp-output"} <= set(metrics):
+        lines += ["", "## The paper's claims", ""]
+        lines += [c.line() for c in output_tracking_claims(metrics["mrac-output"], metrics["mrac-pp-output"])]
+    if any_run.diagnostic is not None:
+        d = any_run.diagnostic
+        lines += ["", f"**Diagnostic `{d.name}`, not a vehicle**: {d.summary}. {d.justification}"]
     lines += ["", "## Deviations from the literal paper in this preset", ""]
     if any_run.deviations:
         for d in any_run.deviations:
@@ -133,6 +179,14 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
     text = "\n".join(lines) + "\n"
     (out / "comparison.md").write_text(text)
     (out / "comparison.json").write_text(
-        json.dumps({"metrics": metrics, "deviations": [d.name for d in any_run.deviations]}, indent=2) + "\n"
+        json.dumps(
+            {
+                "metrics": metrics,
+                "deviations": [d.name for d in any_run.deviations],
+                "diagnostic": any_run.diagnostic.name if any_run.diagnostic else None,
+            },
+            indent=2,
+        )
+        + "\n"
     )
     return text

@@ -42,6 +42,7 @@ class Run:
     law: str | None = None
     preset: str | None = None
     deviations: tuple[scenarios.Deviation, ...] = field(default=())
+    diagnostic: scenarios.Diagnostic | None = None
 
 
 def _coerce(value: str) -> float | str:
@@ -61,29 +62,38 @@ def prepare(
     stop_time: float | None = None,
     step: float | None = None,
     without: tuple[str, ...] = (),
+    diagnostic: str | None = None,
 ) -> Run:
     """Resolve the command-line choices into a :class:`Run`.
 
     With a scenario, the closed loop runs with the scenario's parameters for
     the preset and law; without one, the system (default ``open-loop``) runs
-    with its own parameters. ``sets`` come last and win.
+    with its own parameters. ``sets`` come last and win. ``diagnostic`` names one of the scenario's
+    :class:`~cosim.scenario.Diagnostic` (a labelled non-vehicle run: its system and values on top of the preset).
     """
     sets = {k: _coerce(v) for k, v in (sets or {}).items()}
     if scenario is not None:
         sc = scenarios.get(scenario)
         law = law or sc.laws[-1]
         preset = preset or "reproduction"
-        sys_ = load(system) if system else closed_loop()
+        diag = sc.diagnostic(diagnostic) if diagnostic else None
+        if diag is not None and system:
+            raise TailsitterError(f"--diagnostic {diag.name} brings its own system ({diag.system}); drop --system")
+        sys_ = load(diag.system) if diag else (load(system) if system else closed_loop())
         params = sc.parameters(preset, law, without)
+        if diag is not None:
+            params.update(diag.value)
         deviations = sc.active_deviations(preset, without)
         label = f"{sc.name} {law} ({preset}{''.join(' -' + w for w in without)})"
+        if diag is not None:
+            label += f" [diagnostic: {diag.name}]"
         sys_ = sys_.with_parameters({k: v for k, v in params.items() if k.split(".")[0] in sys_.components})
         stop = sc.stop_time if stop_time is None else stop_time
         h = sc.step if step is None else step
-        run = Run(label, sys_, stop, h, sc, law, preset, deviations)
+        run = Run(label, sys_, stop, h, sc, law, preset, deviations, diag)
     else:
-        if law or preset or without:
-            raise TailsitterError("--law, --preset and --without need --scenario")
+        if law or preset or without or diagnostic:
+            raise TailsitterError("--law, --preset, --without and --diagnostic need --scenario")
         sys_ = load(system or "open-loop")
         stop = DEFAULT_OPEN_LOOP_STOP if stop_time is None else stop_time
         h = DEFAULT_OPEN_LOOP_STEP if step is None else step
@@ -120,6 +130,8 @@ def simulate(
     """
     if engine not in ENGINES:
         raise TailsitterError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
+    limits = {**(run.scenario.limits if run.scenario else {}), **(limits or {})}
+    limits = {k: v for k, v in limits.items() if k.split(".")[0] in run.system.components}
     n = int(round(run.stop_time / run.step))
     callback = progress(n) if progress is not None else None
     try:
@@ -160,6 +172,7 @@ def run_metrics(run: Run, results: Results) -> dict:
         "preset": run.preset,
         "stop_time": run.stop_time,
         "deviations": [d.name for d in run.deviations],
+        "diagnostic": run.diagnostic.name if run.diagnostic else None,
     }
     return metrics
 

@@ -1,4 +1,4 @@
-"""The paper's scenarios (Sec. V.A and V.B) and their presets.
+"""The paper's scenarios (Sec. V.A and V.B) and their presets; the classes are in :mod:`cosim.scenario`.
 
 Every scenario runs the default closed loop (reference, controller, allocator,
 plant) with the paper's parameters, which are the FMUs' defaults. Its
@@ -11,74 +11,9 @@ alone (``--without NAME``) to show what it is needed for.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 from .errors import TailsitterError
-
-Value = float | str | int | bool
-PRESETS = ("literal", "reproduction")
-
-
-@dataclass(frozen=True)
-class Deviation:
-    """One documented departure from the literal text, as parameter values.
-
-    Attributes:
-        name: Option name (``--without NAME`` reverts it).
-        summary: What changes, in one line.
-        justification: Why: the paper's own text or physics, and what the ablation showed.
-        literal: Parameter values (``component.variable``) of the literal reading.
-        value: Parameter values of this deviation.
-    """
-
-    name: str
-    summary: str
-    justification: str
-    literal: dict[str, Value]
-    value: dict[str, Value]
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A paper scenario: its section, horizon, default step, laws and presets."""
-
-    name: str
-    section: str
-    stop_time: float
-    step: float
-    laws: tuple[str, ...]
-    base: dict[str, Value]
-    deviations: tuple[Deviation, ...] = field(default=())
-    figures: str = "state-tracking"
-
-    def deviation(self, name: str) -> Deviation:
-        for d in self.deviations:
-            if d.name == name:
-                return d
-        known = ", ".join(d.name for d in self.deviations) or "none"
-        raise TailsitterError(f"scenario {self.name} has no deviation {name!r} (its deviations: {known})")
-
-    def active_deviations(self, preset: str, without: tuple[str, ...] = ()) -> tuple[Deviation, ...]:
-        """The deviations a preset applies (all of them for ``reproduction``, minus ``without``)."""
-        if preset not in PRESETS:
-            raise TailsitterError(f"preset {preset!r} is not one of {', '.join(PRESETS)}")
-        for name in without:
-            self.deviation(name)
-        if preset == "literal":
-            return ()
-        return tuple(d for d in self.deviations if d.name not in without)
-
-    def parameters(self, preset: str, law: str, without: tuple[str, ...] = ()) -> dict[str, Value]:
-        """``component.variable`` values for a preset and law."""
-        if law not in self.laws:
-            raise TailsitterError(f"law {law!r} is not one of {', '.join(self.laws)} for scenario {self.name}")
-        active = self.active_deviations(preset, without)
-        values: dict[str, Value] = dict(self.base)
-        values["controller.law"] = law
-        for d in self.deviations:
-            values.update(d.value if d in active else d.literal)
-        return values
-
+from .output_scenario import OUTPUT_TRACKING
+from .scenario import PRESETS, Deviation, Diagnostic, Scenario, Value
 
 _Q = tuple(f"controller.Q[{i}]" for i in range(1, 7))
 _Q_TRANSIENT = tuple(f"controller.Q_transient[{i}]" for i in range(1, 7))
@@ -144,7 +79,7 @@ STATE_TRACKING = Scenario(
     deviations=STATE_TRACKING_DEVIATIONS,
 )
 
-SCENARIOS: dict[str, Scenario] = {STATE_TRACKING.name: STATE_TRACKING}
+SCENARIOS: dict[str, Scenario] = {STATE_TRACKING.name: STATE_TRACKING, OUTPUT_TRACKING.name: OUTPUT_TRACKING}
 
 
 def get(name: str) -> Scenario:
@@ -153,3 +88,6 @@ def get(name: str) -> Scenario:
         return SCENARIOS[name]
     except KeyError:
         raise TailsitterError(f"scenario {name!r} is not one of {', '.join(SCENARIOS)}") from None
+
+
+__all__ = ["PRESETS", "SCENARIOS", "Deviation", "Diagnostic", "Scenario", "Value", "get"]

@@ -103,12 +103,26 @@ def closed_loop() -> System:
     return System(components, connections, {}, "closed-loop")
 
 
+def closed_loop_ideal() -> System:
+    """Diagnostic (not a vehicle): the controller's F_X, F_Z, M_y applied to the plant as forces, no allocator.
+
+    The plant must run with ``actuation = "direct-forces"`` (the ``ideal-actuation`` diagnostic sets it).
+    """
+    c = Connection
+    connections = [c("reference", p, "controller", p) for p in ("x_user", "z_user", "vx_user", "vz_user")]
+    connections += [c("reference", p, "controller", p) for p in ("ax_user", "az_user")]
+    connections += [c("plant", p, "controller", p) for p in ("x", "z", "vx", "vz", "theta", "q")]
+    connections += [c("controller", p, "plant", p) for p in ("F_X", "F_Z", "M_y")]
+    components = {"reference": "Reference.fmu", "controller": "MRACController.fmu", "plant": "QuadBiplane.fmu"}
+    return System(components, connections, {}, "closed-loop-ideal")
+
+
 def open_loop() -> System:
     """The plant alone; its thrust inputs keep their start values (hover) unless set."""
     return System({"plant": "QuadBiplane.fmu"}, [], {}, "open-loop")
 
 
-BUILTIN = {"closed-loop": closed_loop, "open-loop": open_loop}
+BUILTIN = {"closed-loop": closed_loop, "closed-loop-ideal": closed_loop_ideal, "open-loop": open_loop}
 
 
 def load(source: str | Path) -> System:

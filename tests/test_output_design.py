@@ -187,3 +187,21 @@ def test_gains_p_transient_and_lyapunov_use_the_papers_rates() -> None:
     assert p.kappa**2 == pytest.approx(35.0)
     P = lyapunov(p.A_tilde_transient, np.diag(p.Q_tilde_transient))
     assert np.min(np.linalg.eigvalsh(P)) > 0.0
+
+
+@pytest.mark.parametrize(
+    ("output_y", "branch", "re_max"),
+    [
+        ("model", "smooth", 5.651),
+        ("model", "dead-zone", 0.0),
+        ("physical", "smooth", 6.192),
+        ("physical", "dead-zone", 2.239),
+    ],
+)
+def test_hover_linearization_explains_the_climb_failure(output_y: str, branch: str, re_max: float) -> None:
+    """Smooth branch of (58) unstable for both readings of y; the dead zone keeps hover neutral with 'model' y."""
+    from cosim.linearization import hover_spectrum
+
+    p = OutputParams.paper(output_y=output_y, M_tilde_source="parameter", law="mrac-output")
+    ev = hover_spectrum(build_output_design(p), p, branch)
+    assert ev[0].real == pytest.approx(re_max, abs=2e-3)
