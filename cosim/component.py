@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
     fmi2CallbackAllocateMemoryTYPE,
@@ -110,6 +111,10 @@ class Component:
             instanceName=name,
         )
         _LOGS[name] = self.log
+        # The C functions themselves, for the calls of every step: fmpy's wrapper (_call, which also raises
+        # FMICallException above fmi2Warning) costs about 10 us per call in Python, the ctypes call itself ~1 us.
+        raw = self.fmu._functions
+        self._do_step, self._get_real, self._set_real = raw["fmi2DoStep"], raw["fmi2GetReal"], raw["fmi2SetReal"]
         self._callbacks = _shared_callbacks()
         self.out_vr = (ctypes.c_uint * len(self.outputs))(*[v.vr for v in self.outputs])
         self.out_buf = (ctypes.c_double * len(self.outputs))()
@@ -188,12 +193,18 @@ class Component:
         except Exception as exc:  # noqa: BLE001
             raise self.fail(f"setting {name} = {value!r}", exc) from None
 
+    def do_step(self, t: float, h: float) -> None:
+        """fmi2DoStep(t, h) (noSetFMUStatePriorToCurrentPoint = fmi2True); FMICallException above fmi2Warning."""
+        status = self._do_step(self.fmu.component, t, h, 1)
+        if status > 1:
+            raise FMICallException(function="fmi2DoStep", status=status)
+
     def read_outputs(self) -> np.ndarray:
         """Read every Real output with one fmi2GetReal call (values land in ``out_values``)."""
         if self.outputs:
-            status = self.fmu.fmi2GetReal(self.fmu.component, self.out_vr, len(self.outputs), self.out_buf)
+            status = self._get_real(self.fmu.component, self.out_vr, len(self.outputs), self.out_buf)
             if status > 1:
-                raise self.fail("fmi2GetReal", RuntimeError(_STATUS[status]))
+                raise FMICallException(function="fmi2GetReal", status=status)
         return self.out_values
 
     def free(self) -> None:
@@ -227,6 +238,6 @@ class InputBatch:
     def write(self) -> None:
         if self.names:
             c = self.component
-            status = c.fmu.fmi2SetReal(c.fmu.component, self.vr, len(self.names), self.buf)
+            status = c._set_real(c.fmu.component, self.vr, len(self.names), self.buf)
             if status > 1:
-                raise c.fail("fmi2SetReal", RuntimeError(_STATUS[status]))
+                raise FMICallException(function="fmi2SetReal", status=status)

@@ -45,7 +45,7 @@ import numpy as np
 from .component import Component, InputBatch
 from .errors import FmuError, SystemDescriptionError
 from .results import CsvStream, Results
-from .stops import StopRules, step_count
+from .stops import StopRules, catch_sigint, restore_sigint, step_count
 from .system import Connection, System
 
 COUPLINGS = ("gauss-seidel", "jacobi")
@@ -99,23 +99,6 @@ def evaluation_order(components: dict[str, Component], connections: list[Connect
         order.append(ready[0])
         pending.remove(ready[0])
     return order
-
-
-def _catch_sigint(flag: list[bool]) -> object:
-    """Turn SIGINT into a flag checked between steps (so it never lands inside an FMU's Python code)."""
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    return signal.signal(signal.SIGINT, lambda signum, frame: flag.append(True))
-
-
-def _restore_sigint(previous: object) -> None:
-    import signal
-
-    if previous is not None:
-        signal.signal(signal.SIGINT, previous)  # type: ignore[arg-type]
 
 
 class Master:
@@ -344,7 +327,7 @@ class Master:
             return last + 1
 
         interrupted: list[bool] = []
-        previous = _catch_sigint(interrupted)
+        previous = catch_sigint(interrupted)
         try:
             streamed = flush_rows()
             while reason is None and k < n:
@@ -353,7 +336,7 @@ class Master:
                 t = times[k]
                 for c in comps:
                     try:
-                        c.fmu.doStep(t, step)
+                        c.do_step(t, step)
                     except Exception as exc:  # noqa: BLE001
                         c.mark_failed(exc)
                         reason = f"{c.name} refused the step at t = {t:.6g} s: {c.last_error() or exc}"
@@ -375,7 +358,7 @@ class Master:
             reason = f"{INTERRUPTED} at t = {times[last]:.6g} s"
             streamed = flush_rows()
         finally:
-            _restore_sigint(previous)
+            restore_sigint(previous)
             if sink is not None:
                 sink.close()
         self.wall_time = _time.perf_counter() - wall0

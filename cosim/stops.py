@@ -1,4 +1,4 @@
-"""The time grid of a run and when it must stop (a non-finite value, a user limit, the ground).
+"""The time grid of a run and when it must stop (a non-finite value, a user limit, the ground, SIGINT).
 
 Shared by both masters.
 """
@@ -62,3 +62,21 @@ class StopRules:
                 return f"hit the ground: {ALTITUDE_COLUMN} = {z:.6g} m > 0 after take-off, at t = {t:.6g} s"
             self.airborne = self.airborne or -z >= TAKEOFF_ALTITUDE
         return None
+
+
+def catch_sigint(flag: list[bool]) -> object:
+    """Turn SIGINT into a flag checked between steps (so it never lands inside an FMU's Python code)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGINT, lambda signum, frame: flag.append(True))
+
+
+def restore_sigint(previous: object) -> None:
+    """Put back the SIGINT handler :func:`catch_sigint` replaced."""
+    import signal
+
+    if previous is not None:
+        signal.signal(signal.SIGINT, previous)  # type: ignore[arg-type]

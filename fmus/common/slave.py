@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import copy
 import math
+import operator
 import pickle
 from typing import Any, ClassVar
 
@@ -46,6 +47,11 @@ _CAUSALITY = {
 }
 
 
+def _as_tuple(picked: Any) -> tuple:
+    """What an itemgetter returned, as a tuple (an itemgetter of one name returns the bare value)."""
+    return picked if type(picked) is tuple else (picked,)
+
+
 class PortSlave(Fmi2Slave):
     """Registers ``PORTS`` with pythonfmu and maps FMI calls to the model hooks."""
 
@@ -58,6 +64,8 @@ class PortSlave(Fmi2Slave):
         self._input_names = tuple(p.name for p in self.PORTS if p.causality == INPUT and p.kind == "Real")
         self._is_input = {p.name: p.causality == INPUT for p in self.PORTS}
         self._is_parameter = {p.name: p.causality == PARAMETER for p in self.PORTS}
+        self._input_values = operator.itemgetter(*self._input_names) if self._input_names else None
+        self._readers: dict[tuple[int, ...], Any] = {}  # value references -> itemgetter of their names
         self._dirty = True
         self._ready = False
         self._initialized = False
@@ -151,14 +159,16 @@ class PortSlave(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         if not self._ensure_ready():
             return False
-        for name in self._input_names:
-            v = self.values[name]
-            if not math.isfinite(v):  # type: ignore[arg-type]
-                self.log(
-                    f"{type(self).__name__}: input {name} = {v!r} at t = {current_time:g} s is not finite",
-                    Fmi2Status.error,
-                )
-                return False
+        inputs = self._input_values
+        if inputs is not None and not all(map(math.isfinite, _as_tuple(inputs(self.values)))):
+            for name in self._input_names:
+                v = self.values[name]
+                if not math.isfinite(v):  # type: ignore[arg-type]
+                    self.log(
+                        f"{type(self).__name__}: input {name} = {v!r} at t = {current_time:g} s is not finite",
+                        Fmi2Status.error,
+                    )
+                    return False
         try:
             self.advance(current_time, step_size)
         except (ArithmeticError, ValueError) as exc:  # a diverging state (overflow, cos(inf)...)
@@ -182,8 +192,15 @@ class PortSlave(Fmi2Slave):
     def get_real(self, vrs: list[int]) -> list[float]:
         if self._dirty:
             self._refresh()
-        values, names = self.values, self._names
-        return [float(values[names[vr]]) for vr in vrs]  # type: ignore[arg-type]
+        key = tuple(vrs)
+        reader = self._readers.get(key)
+        if reader is None:  # the same references come at every step: one itemgetter per batch
+            if len(self._readers) > 64:
+                self._readers.clear()
+            reader = self._readers[key] = operator.itemgetter(*(self._names[vr] for vr in key)) if key else None
+        if reader is None:
+            return []
+        return [float(v) for v in _as_tuple(reader(self.values))]  # type: ignore[arg-type]
 
     def get_string(self, vrs: list[int]) -> list[str]:
         return [str(self.values[self._names[vr]]) for vr in vrs]

@@ -22,7 +22,9 @@ with V_g,i over K_g,i - K_e,i, i in {inner, outer}.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -42,6 +44,16 @@ class Group:
     states: np.ndarray
     inputs: np.ndarray
     level: float
+
+
+class Stage(NamedTuple):
+    """The gain-independent terms of the adaptive laws at one (e, eps) (see :meth:`BlockLaws.stage`).
+
+    ``base``: d/dt of [K_inner, K_outer] (flat, 27 entries); ``terms``: per barrier, h and Gamma_g e row.
+    """
+
+    base: np.ndarray
+    terms: tuple[tuple[float, np.ndarray], ...]
 
 
 @dataclass(frozen=True)
@@ -102,6 +114,13 @@ class BlockLaws:
             )
             for g in self.groups
         )
+        self._joint = len(self.groups) == 1 and len(self.groups[0].states) == 6 and len(self.groups[0].inputs) == 3
+        self._full_mask = bool(np.all(self.mask == 1.0))
+        self._mask_K_e = self.mask * self.K_e
+        self._Gamma_g_col = np.asarray(self.Gamma_g, float)[:, None]
+        # d/dt [K_inner, K_outer] (flat) = neg_gpi[i] * wK[_W[i]], neg_gpi = -[Gamma_in pi_in, Gamma_out pi_out (x) 1_2]
+        self._W = np.array([0] * N_IN + [1, 2] * 11)
+        self._SPREAD = np.array(list(range(N_IN)) + [N_IN + i for i in range(11) for _ in (0, 1)])
 
     # ------------------------------------------------------------------ gains
     def initial_gains(self, design: StateTrackingDesign, p: ControllerParams) -> np.ndarray:
@@ -135,29 +154,65 @@ class BlockLaws:
     # ------------------------------------------------------------------ rates
     def rates(self, k: np.ndarray, e: np.ndarray, eps: np.ndarray, pi_in: np.ndarray, pi_out: np.ndarray) -> np.ndarray:
         """d/dt of the flat gain vector: (8) for "mrac", (29)-(30) for "mrac-pp"; raises BarrierViolation."""
+        st = self.stage(e, eps, self.held(pi_in, pi_out))
+        return np.concatenate((st.base, self.rate_g(k[N_IN + N_OUT :], st)))
+
+    def held(self, pi_in: np.ndarray, pi_out: np.ndarray) -> np.ndarray:
+        """-Gamma pi of (8), (29), spread over the 27 entries of [K_inner, K_outer] (held over a step)."""
+        return np.concatenate((-(self.Gamma_inner * pi_in), -(self.Gamma_outer * pi_out)))[self._SPREAD]
+
+    def stage(self, e: np.ndarray, eps: np.ndarray, neg_gpi: np.ndarray) -> Stage:
+        """The part of :meth:`rates` that does not depend on the gains, at one (e, eps).
+
+        ``neg_gpi`` is :meth:`held`. Everything of (8), (29) and the factor Gamma_g e row of (30) depends on e and
+        eps only; V_g (26), the one gain-dependent factor, is applied by :meth:`rate_g`. RK4 evaluates the rates
+        twice at each midpoint and at each substep's end and start, so one stage serves two evaluations.
+        Raises BarrierViolation.
+        """
         if not self.pp:
-            w = e @ self.P @ self.B
-            dK_in = -(self.Gamma_inner * pi_in)[:, None] * w[0]
-            dK_out = -np.outer(self.Gamma_outer * pi_out, w[1:])
-            return np.concatenate((dK_in.ravel(), dK_out.ravel(), np.zeros(N_G)))
-        _, _, K_g = unpack(k)
-        dK_g_err = K_g - self.mask * self.K_e
+            return Stage(neg_gpi * (e @ self.P @ self.B)[self._W], ())
+        if self._joint:
+            _, _, M, P, B, Gamma_g = self.blocks[0]
+            h = self.level - float(e @ M @ e)
+            if not h > 0.0:
+                raise BarrierViolation(self._violation(h, self.level))
+            V_e = float(eps @ P @ eps) / h
+            if self.form == "printed":  # pp_row, inlined
+                row = eps @ (P - (V_e * BARRIER_SLOPE) * M) @ B
+            else:
+                row = pp_row(e, eps, P, M, B, V_e, BARRIER_SLOPE, self.form)
+            return Stage(neg_gpi * (row / h)[self._W], ((h, (Gamma_g * e)[:, None] * row),))
         wK = np.zeros(3)  # row_j / h for each input column j
-        dK_g = np.zeros((6, 3))
-        for g, IJ, M_I, P_I, B_IJ, Gamma_g_I in self.blocks:
-            I, J = g.states, g.inputs
-            eI, epsI = e[I], eps[I]
+        terms = []
+        for g, _, M_I, P_I, B_IJ, Gamma_g_I in self.blocks:
+            eI, epsI = e[g.states], eps[g.states]
             h = g.level - float(eI @ M_I @ eI)
             if not h > 0.0:
-                raise BarrierViolation(
-                    f"h_e = {h:.6g} <= 0 (e^T M e = {g.level - h:.6g} >= {g.level:.6g}): the tracking error left "
-                    f"the constraint set (21), where the adaptive laws (29), (30) are undefined"
-                )
+                raise BarrierViolation(self._violation(h, g.level))
             V_e = float(epsI @ P_I @ epsI) / h
             row = pp_row(eI, epsI, P_I, M_I, B_IJ, V_e, BARRIER_SLOPE, self.form)
-            V_g = lyapunov_g(dK_g_err[IJ], Gamma_g_I)
-            wK[J] = row / h
-            dK_g[IJ] = -(2.0 * V_g / h) * np.outer(Gamma_g_I * eI, row)
-        dK_in = -(self.Gamma_inner * pi_in)[:, None] * wK[0]
-        dK_out = -np.outer(self.Gamma_outer * pi_out, wK[1:])
-        return np.concatenate((dK_in.ravel(), dK_out.ravel(), (self.mask * dK_g).ravel()))
+            wK[g.inputs] = row / h
+            terms.append((h, (Gamma_g_I * eI)[:, None] * row))
+        return Stage(neg_gpi * wK[self._W], tuple(terms))
+
+    @staticmethod
+    def _violation(h: float, level: float) -> str:
+        return (
+            f"h_e = {h:.6g} <= 0 (e^T M e = {level - h:.6g} >= {level:.6g}): the tracking error left "
+            f"the constraint set (21), where the adaptive laws (29), (30) are undefined"
+        )
+
+    def rate_g(self, k_g: np.ndarray, st: Stage) -> np.ndarray:
+        """d/dt of the flat K_g (18 entries), (30): -(2 V_g / h) Gamma_g e row per barrier, V_g (26) at ``k_g``."""
+        if not self.pp:
+            return np.zeros(N_G)
+        dK_g_err = k_g.reshape(6, 3) - self._mask_K_e
+        if self._joint:
+            h, outer = st.terms[0]
+            V_g = math.sqrt(max(float((dK_g_err * (dK_g_err / self._Gamma_g_col)).sum()), 0.0))  # lyapunov_g
+            dK_g = (-(2.0 * V_g / h)) * outer
+        else:
+            dK_g = np.zeros((6, 3))
+            for (_, IJ, *_, Gamma_g_I), (h, outer) in zip(self.blocks, st.terms, strict=True):
+                dK_g[IJ] = -(2.0 * lyapunov_g(dK_g_err[IJ], Gamma_g_I) / h) * outer
+        return (dK_g if self._full_mask else self.mask * dK_g).ravel()

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..common.integrate import substeps
 from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
-from .block_laws import OUTER, BlockLaws, unpack
+from .block_laws import N_IN, N_OUT, OUTER, BlockLaws, unpack
 from .command_pitch import command_pitch, command_pitch_branch
 from .design import build_design, check_inside
 from .parameters import ControllerParams
@@ -224,23 +224,38 @@ class StateTrackingController:
         n = substeps(h, self.params.h_max_ctrl)
         dt = h / n
         half = 0.5 * dt
-        rates, pp = self.laws.rates, self.laws.pp
+        laws, pp = self.laws, self.laws.pp
+        stage, rate_g = laws.stage, laws.rate_g
+        neg_gpi = laws.held(pi_in, pi_out)
+        # x_ref (3) and e_tr (31) over a half substep: exact transition matrices (held r)
+        Phi_r, Gam_r = self._ref.transition(half)
+        Phi_t, _ = self._tr.transition(half)
+        g_r = Gam_r @ r
         x_ref, e_tr, k = self.x_ref, self.e_tr, self.k.copy()
+        kb, kg = k[: N_IN + N_OUT], k[N_IN + N_OUT :]  # views: [K_inner, K_outer] and K_g
+        e0 = x_p - x_ref
+        s0 = stage(e0, e0 - e_tr, neg_gpi)
         for _ in range(n):
-            xr_mid = self._ref.step(x_ref, half, r)
-            xr_end = self._ref.step(xr_mid, half, r)
+            # RK4 (k1 .. k4) on the gains; the rates at the midpoint serve k2 and k3, those at the end of this
+            # substep k1 of the next: only V_g (26) of (30) depends on the gains (BlockLaws.stage / rate_g).
+            xr_mid = Phi_r @ x_ref + g_r
+            xr_end = Phi_r @ xr_mid + g_r
             if pp:
-                et_mid = self._tr.step(e_tr, half)
-                et_end = self._tr.step(et_mid, half)
+                et_mid = Phi_t @ e_tr
+                et_end = Phi_t @ et_mid
             else:
                 et_mid = et_end = e_tr
-            e0, e1, e2 = x_p - x_ref, x_p - xr_mid, x_p - xr_end
-            k1 = rates(k, e0, e0 - e_tr, pi_in, pi_out)
-            k2 = rates(k + half * k1, e1, e1 - et_mid, pi_in, pi_out)
-            k3 = rates(k + half * k2, e1, e1 - et_mid, pi_in, pi_out)
-            k4 = rates(k + dt * k3, e2, e2 - et_end, pi_in, pi_out)
-            k += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            x_ref, e_tr = xr_end, et_end
+            e1, e2 = x_p - xr_mid, x_p - xr_end
+            g1 = rate_g(kg, s0)
+            s1 = stage(e1, e1 - et_mid, neg_gpi)
+            g2 = rate_g(kg + half * g1, s1)
+            g3 = rate_g(kg + half * g2, s1)
+            g4_k = kg + dt * g3
+            s2 = stage(e2, e2 - et_end, neg_gpi)
+            g4 = rate_g(g4_k, s2)
+            kb += (dt / 6.0) * (s0.base + 2.0 * s1.base + 2.0 * s1.base + s2.base)
+            kg += (dt / 6.0) * (g1 + 2.0 * g2 + 2.0 * g3 + g4)
+            x_ref, e_tr, s0 = xr_end, et_end, s2
         self.x_ref, self.e_tr, self.k = x_ref, e_tr, k
         self.t = t + h
         self.advanced = True
