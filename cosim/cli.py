@@ -62,6 +62,7 @@ def _prepare(args: argparse.Namespace, scenario: str | None):  # noqa: ANN202 - 
         stop_time=args.stop_time,
         step=args.step,
         without=tuple(args.without),
+        diagnostic=getattr(args, "diagnostic", None),
     )
 
 
@@ -122,6 +123,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             step=args.step,
             without=tuple(args.without),
             controller=args.controller,
+            diagnostic=args.diagnostic,
         )
         for law in (args.laws or sc.laws)
     }
@@ -208,6 +210,12 @@ def cmd_host_env(args: argparse.Namespace) -> int:
     return 0  # pragma: no cover - execvpe does not return
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_cli
+
+    return run_cli(args, "tailsitter bench " + " ".join(args.argv))
+
+
 def _add_loop_options(p: argparse.ArgumentParser, stop_help: str) -> None:
     p.add_argument("--scenario", default=None, help="paper scenario (default: state-tracking unless --system)")
     p.add_argument("--system", default=None, help="built-in system (closed-loop, open-loop) or a JSON system file")
@@ -235,6 +243,7 @@ def _run_options(p: argparse.ArgumentParser, out: str) -> None:
     """The options every running command shares."""
     p.add_argument("--preset", default=None, help="literal or reproduction (default: reproduction)")
     p.add_argument("--without", action="append", default=[], metavar="DEVIATION", help="revert one deviation")
+    p.add_argument("--diagnostic", default=None, help="a labelled non-vehicle run of the scenario: ideal-actuation")
     p.add_argument("--controller", default=None, help="replace the controller component by this FMU")
     p.add_argument("--fmus", default="dist", help="folder of the FMUs (default: dist; built if missing)")
     p.add_argument("--stop-time", type=float, default=None, help="stop time [s]")
@@ -304,7 +313,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("command", nargs=argparse.REMAINDER, help="-- TOOL ARGS: run TOOL with that environment")
     p.set_defaults(func=cmd_host_env)
 
+    p = sub.add_parser("bench", help="benchmark the master against the models alone and fmpy.ssp, libcosim, ecos")
+    p.add_argument("--fmus", default=None, help="folder of built FMUs (default: build this work tree's FMUs)")
+    p.add_argument("--json", default="bench.json", help="JSON file to write (default: bench.json)")
+    p.add_argument("--runs", type=int, default=5, help="timed runs per case, interleaved (default: 5)")
+    p.add_argument("--stop-time", type=float, default=None, help="horizon of the timed runs (default: 50 s)")
+    p.add_argument("--no-scaling", action="store_true", help="skip the 10/50/200 s scaling and peak-RSS runs")
+    p.set_defaults(func=cmd_bench)
+
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    args.argv = argv[1:]
     try:
         return int(args.func(args))
     except TailsitterError as exc:

@@ -1,0 +1,356 @@
+"""The benchmark: our master against the floor (the models alone) and against three other engines.
+
+One process runs every case in turn, ``runs`` rounds, interleaved (round r starts at case r mod N), so that
+the noise of a shared machine hits every case alike; the figures are the ratios of medians of one run.
+
+Cases, on the same FMUs (built from this work tree unless ``fmus`` is given), the same step and horizon:
+
+- ``floor``: :func:`cosim.floor.run_floor`, the loop in plain Python over the models' own code;
+- ``master-gs`` / ``master-jacobi``: :func:`cosim.master.simulate`, Gauss-Seidel and Jacobi;
+- ``fmpy.ssp``: ``fmpy.ssp.simulate_ssp`` on the exported SSP (:func:`cosim.engines.run_fmpy`);
+- ``libcosim``: the SSP in libcosimpy, its own loop (``simulate_until``) and its buffered time-series observer
+  on every output;
+- ``ecos``: the SSP in ecospy, its own loop (``step``) and its CSV writer on every output.
+
+Every wall time is end to end (load, instantiate, initialize, step, record, free), for every case alike.
+Two loops run: Sec V.A (MRAC-PP, ``reproduction`` preset, h = 0.005 s) and the PD loop (PDController, the
+printed (65)), on which fmpy.ssp completes (on V.A it refuses the first step: its inputs start at 0.0).
+Scaling (10, 50, 200 s of V.A) and peak RSS run in child processes (:func:`child_run`), results in memory.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import engines, runner
+from .floor import run_floor
+from .master import simulate
+from .results import Results
+from .ssp import export_ssp
+from .system import System
+
+PEERS = ("fmpy.ssp", "libcosim", "ecos")
+CASES = ("floor", "master-gs", "master-jacobi", *PEERS)
+SCALING = (10.0, 50.0, 200.0)
+COUPLING = {"master-gs": "gauss-seidel", "master-jacobi": "jacobi"}
+WHAT = {
+    "floor": "plain Python loop over the model code (Gauss-Seidel protocol, no FMI)",
+    "master-gs": "cosim.master on the FMUs, Gauss-Seidel",
+    "master-jacobi": "cosim.master on the FMUs, Jacobi (propagated initial inputs)",
+    "fmpy.ssp": "fmpy.ssp.simulate_ssp on the SSP (Jacobi, every connected input 0.0 at the first step)",
+    "libcosim": "libcosimpy on the SSP: simulate_until, time-series observer on every output (Jacobi)",
+    "ecos": "ecospy on the SSP: step(n), CSV writer on every output (Jacobi)",
+}
+
+
+@dataclass
+class Outcome:
+    """How one timed run ended."""
+
+    completed: bool
+    t_end: float
+    reason: str
+
+
+def _outcome(res: Results, start: float = 0.0) -> Outcome:
+    t_end = float(res.time[-1]) if len(res.time) else start
+    return Outcome(res.completed, t_end, res.stop_reason)
+
+
+def _libcosim(path: Path, stop: float, h: float) -> Outcome:
+    """libcosim's own loop over the whole horizon, every Real output in its buffered time-series observer."""
+    import math
+
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    info = engines.read_ssp(path)
+    n = int(round(stop / h))
+    ex = CosimExecution.from_ssp_file(str(Path(path).resolve()), step_size=int(round(h * 1e9)))
+    obs = CosimObserver.create_time_series(buffer_size=n + 2)
+    ex.add_observer(obs)
+    index = {s.name.decode(): s.index for s in ex.slave_infos()}
+    refs = []
+    for comp, outs in info.components.items():
+        by_name = {v.name.decode(): v.reference for v in ex.slave_variables(index[comp])}
+        for o in outs:
+            refs.append((index[comp], by_name[o]))
+            obs.start_time_series(index[comp], by_name[o], CosimVariableType.REAL)
+    ok = ex.simulate_until(int(round(stop * 1e9)))
+    t_end = ex.status().current_time * 1e-9
+    last = [obs.time_series_real_samples(i, r, from_step=n, sample_count=1)[2] for i, r in refs]
+    finite = all(v and math.isfinite(v[0]) for v in last)
+    completed = ok and finite and abs(t_end - stop) < 1e-9
+    return Outcome(completed, t_end, "completed" if completed else f"ok={ok}, finite={finite} at {t_end:g} s")
+
+
+def _ecos(path: Path, stop: float, h: float, csv: Path) -> Outcome:
+    """ecos's own loop (n steps in one call), every Real output in its CSV writer."""
+    import math
+
+    from ecospy.EcosSimulation import EcosSimulation
+    from ecospy.lib import EcosLib
+
+    EcosLib.set_log_level("warn")
+    info = engines.read_ssp(path)
+    ids = [f"{c}::{o}" for c, outs in info.components.items() for o in outs]
+    sim = EcosSimulation(step_size=h, ssp_path=str(Path(path).resolve()))
+    try:
+        sim.add_csv_writer(str(csv), identifiers=ids)
+        if not sim.init(0.0, info.parameter_set):
+            return Outcome(False, 0.0, "ecos failed to initialize")
+        sim.step(int(round(stop / h)))
+        t_end = sim.get_time()
+        finite = all(math.isfinite(sim.get_real(i)) for i in ids)  # ecos ignores refused steps: check the values
+        sim.terminate()
+    finally:
+        sim.free()
+    completed = finite and abs(t_end - stop) < 1e-6
+    return Outcome(completed, t_end, "completed" if completed else f"non-finite output at {t_end:g} s")
+
+
+def case_runners(system: System, fmu_dir: Path, ssp: Path, stop: float, h: float, tmp: Path) -> dict[str, Callable]:
+    """One zero-argument callable per case, returning its :class:`Outcome`."""
+    return {
+        "floor": lambda: _outcome(run_floor(system, stop, h)),
+        "master-gs": lambda: _outcome(simulate(system, fmu_dir, stop, h, coupling="gauss-seidel")),
+        "master-jacobi": lambda: _outcome(simulate(system, fmu_dir, stop, h, coupling="jacobi")),
+        "fmpy.ssp": lambda: _outcome(engines.run_fmpy(ssp, stop, h)),
+        "libcosim": lambda: _libcosim(ssp, stop, h),
+        "ecos": lambda: _ecos(ssp, stop, h, tmp / "ecos.csv"),
+    }
+
+
+def time_cases(runners: dict[str, Callable], runs: int, log: Callable[[str], None] = print) -> dict[str, dict]:
+    """Run every case ``runs`` times, interleaved; per case its wall times and outcome."""
+    names = list(runners)
+    out: dict[str, dict] = {n: {"wall_s": []} for n in names}
+    for r in range(runs):
+        for i in range(len(names)):
+            name = names[(r + i) % len(names)]
+            gc.collect()
+            t0 = time.perf_counter()
+            try:
+                res = runners[name]()
+            except Exception as exc:  # noqa: BLE001 - an engine that cannot run is reported, not hidden
+                res = Outcome(False, 0.0, f"{type(exc).__name__}: {exc}")
+            wall = time.perf_counter() - t0
+            out[name]["wall_s"].append(wall)
+            out[name].update(completed=res.completed, t_end=res.t_end, reason=res.reason)
+            log(f"  round {r + 1}/{runs} {name:<14} {wall:8.3f} s  {res.reason[:90]}")
+    return out
+
+
+def summarize(cases: dict[str, dict], stop: float) -> dict:
+    """Median, min, max, simulated seconds per wall second and the ratios, per case."""
+    for c in cases.values():
+        w = c["wall_s"]
+        c.update(median_s=statistics.median(w), min_s=min(w), max_s=max(w))
+        c["sim_s_per_wall_s"] = c["t_end"] / c["median_s"] if c["median_s"] > 0 else None
+    peers = [p for p in PEERS if p in cases and cases[p]["completed"]]
+    fastest = min(peers, key=lambda p: cases[p]["median_s"]) if peers else None
+    floor = cases["floor"]["median_s"] if "floor" in cases else None
+    for c in cases.values():
+        c["over_floor"] = c["median_s"] / floor if floor else None
+        c["over_fastest_peer"] = c["median_s"] / cases[fastest]["median_s"] if fastest else None
+    return {"stop_time": stop, "fastest_peer": fastest, "cases": cases}
+
+
+def table(title: str, block: dict) -> str:
+    """The printed table of one loop."""
+
+    def f(v: float | None, fmt: str) -> str:
+        return "-" if v is None else format(v, fmt)
+
+    head = f"{'case':<14} {'completed':<22} {'median s':>9} {'min s':>8} {'max s':>8} {'sim s/s':>8} "
+    lines = [title, head + f"{'/floor':>7} {'/fastest peer':>14}"]
+    for name, c in block["cases"].items():
+        done = "yes" if c["completed"] else f"no, at {c['t_end']:g} s"
+        lines.append(
+            f"{name:<14} {done:<22} {c['median_s']:>9.3f} {c['min_s']:>8.3f} {c['max_s']:>8.3f} "
+            f"{f(c['sim_s_per_wall_s'], '.2f'):>8} {f(c['over_floor'], '.3f'):>7} "
+            f"{f(c['over_fastest_peer'], '.3f'):>14}"
+        )
+    lines.append(f"fastest completed peer: {block['fastest_peer']}")
+    for name, c in block["cases"].items():
+        if not c["completed"]:
+            lines.append(f"  {name}: {c['reason']}")
+    return "\n".join(lines)
+
+
+def child_run(case: str, stop: float, fmu_dir: str) -> dict:
+    """One V.A run in this process (a child of :func:`scaling`): wall time and outcome."""
+    run = runner.prepare(scenario="state-tracking", law="mrac-pp", stop_time=stop)
+    t0 = time.perf_counter()
+    if case == "floor":
+        res = run_floor(run.system, stop, run.step)
+    else:
+        res = simulate(run.system, fmu_dir, stop, run.step, coupling=COUPLING[case])
+    wall = time.perf_counter() - t0
+    hwm = _vm_hwm_mib()
+    return {"wall_s": wall, "completed": res.completed, "t_end": float(res.time[-1]), "rows": len(res.time), **hwm}
+
+
+def _vm_hwm_mib() -> dict:
+    """This process's peak RSS (VmHWM of /proc/self/status, per address space: reset at exec) [MiB]."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return {"peak_rss_mib": int(line.split()[1]) / 1024.0}
+    except OSError:
+        pass
+    return {}
+
+
+def scaling(fmu_dir: Path, cases: tuple[str, ...] = ("floor", "master-gs"), stops: tuple[float, ...] = SCALING) -> list:
+    """Wall time and peak RSS of one run per (case, horizon), each in a fresh child process."""
+    out = []
+    for case in cases:
+        for stop in stops:
+            cmd = [sys.executable, "-m", "cosim.bench", "--child", case, repr(stop), str(fmu_dir)]
+            env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, env=env, text=True)
+            stdout = proc.stdout.read() if proc.stdout else ""
+            _, status, usage = os.wait4(proc.pid, 0)
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            row = json.loads(stdout.strip().splitlines()[-1]) if proc.returncode == 0 else {"error": proc.returncode}
+            # wait4's ru_maxrss would do on most systems, but Linux carries the parent's high-water mark across
+            # fork + exec into it (about the size of this benchmark process): VmHWM of the child is its own.
+            row.update(case=case, stop_time=stop, wait4_maxrss_mib=usage.ru_maxrss / 1024.0)
+            if "wall_s" in row:
+                row["wall_s_per_sim_s"] = row["wall_s"] / stop
+            out.append(row)
+    return out
+
+
+SCALING_NOTE = (
+    "Sec V.A under the reproduction preset runs on past 50 s: the reference holds (x, z) = (110, 0) m from 45 s on "
+    "and the vehicle hovers there (200 s: completed, e^T M e <= 2.4 % of its bound), so 200 s is the preset itself. "
+    "One run per row, each in a fresh child process (wall time of the run inside it; peak RSS of the child: its "
+    "VmHWM); the master keeps its results in memory (a preallocated array of every output), not streamed."
+)
+
+
+def scaling_table(rows: list) -> str:
+    lines = ["Scaling: " + SCALING_NOTE]
+    lines.append(f"{'case':<10} {'sim s':>6} {'wall s':>8} {'wall/sim':>9} {'peak RSS MiB':>13}  completed")
+    for r in rows:
+        lines.append(
+            f"{r['case']:<10} {r['stop_time']:>6g} {r.get('wall_s', float('nan')):>8.3f} "
+            f"{r.get('wall_s_per_sim_s', float('nan')):>9.4f} {r['peak_rss_mib']:>13.1f}  {r.get('completed')}"
+        )
+    return "\n".join(lines)
+
+
+def benchmark(
+    fmu_dir: Path | None = None,
+    runs: int = 5,
+    stop_time: float | None = None,
+    with_scaling: bool = True,
+    log: Callable[[str], None] = print,
+) -> tuple[dict, str]:
+    """Run the whole benchmark; return the JSON document and the printed tables."""
+    from fmus.packaging import build_all
+
+    with tempfile.TemporaryDirectory(prefix="tailsitter_bench_") as tmp_name:
+        tmp = Path(tmp_name)
+        if fmu_dir is None:
+            fmu_dir = tmp / "fmus"
+            log(f"building the FMUs of this work tree into {fmu_dir}")
+            build_all(fmu_dir)
+        loops = {
+            "V.A": runner.prepare(scenario="state-tracking", law="mrac-pp", stop_time=stop_time),
+            "PD": runner.prepare(
+                system="closed-loop", controller="PDController", step=0.005, stop_time=stop_time or 50.0
+            ),
+        }
+        doc: dict = {"runs": runs, "what": WHAT, "loops": {}}
+        texts = []
+        for key, run in loops.items():
+            ssp = export_ssp(run.system, fmu_dir, tmp / f"{key}.ssp", run.stop_time, run.step)
+            log(f"{key}: {run.label}, {run.stop_time:g} s, h = {run.step:g} s, {runs} interleaved runs per case")
+            runners = case_runners(run.system, Path(fmu_dir), ssp, run.stop_time, run.step, tmp)
+            block = summarize(time_cases(runners, runs, log), run.stop_time)
+            fm = block["cases"].get("fmpy.ssp")
+            if fm is not None and not fm["completed"]:  # say why, with the FMU's own message (untimed)
+                same = simulate(run.system, fmu_dir, run.stop_time, run.step, **engines.MASTER_OPTIONS["fmpy"])
+                fm["reason"] += f"; the master under fmpy.ssp's protocol (zero-inputs) stops too: {same.stop_reason}"
+            block.update(label=run.label, step=run.step)
+            doc["loops"][key] = block
+            title = f"{key}: {run.label}, {run.stop_time:g} s simulated, h = {run.step:g} s, median of {runs} runs"
+            texts.append(table(title, block))
+        va = doc["loops"]["V.A"]["cases"]
+        fastest = doc["loops"]["V.A"]["fastest_peer"]
+        doc["master_over_floor"] = va["master-gs"]["over_floor"]
+        doc["master_jacobi_over_floor"] = va["master-jacobi"]["over_floor"]
+        doc["master_over_fastest_peer"] = va["master-jacobi"]["over_fastest_peer"] if fastest else None
+        doc["master_gs_over_fastest_peer"] = va["master-gs"]["over_fastest_peer"] if fastest else None
+        pd = doc["loops"]["PD"]
+        doc["pd_master_over_fastest_peer"] = pd["cases"]["master-jacobi"]["over_fastest_peer"]
+        if with_scaling:
+            log("scaling: 10, 50, 200 s of V.A in child processes")
+            doc["scaling"] = scaling(Path(fmu_dir))
+            doc["scaling_note"] = SCALING_NOTE
+            texts.append(scaling_table(doc["scaling"]))
+        texts.append(
+            f"master/floor = {doc['master_over_floor']:.3f} (Gauss-Seidel), {doc['master_jacobi_over_floor']:.3f} "
+            f"(Jacobi); master/fastest peer ({fastest}) = {_fmt(doc['master_over_fastest_peer'])} (Jacobi), "
+            f"{_fmt(doc['master_gs_over_fastest_peer'])} (Gauss-Seidel); PD loop: master Jacobi/fastest peer "
+            f"({pd['fastest_peer']}) = {_fmt(doc['pd_master_over_fastest_peer'])}"
+        )
+    return doc, "\n\n".join(texts)
+
+
+def _fmt(v: float | None) -> str:
+    return "-" if v is None else f"{v:.3f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m cosim.bench`` (also ``tailsitter bench`` and ``bench/run.py``)."""
+    import argparse
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["--child"]:
+        print(json.dumps(child_run(argv[1], float(argv[2]), argv[3])))
+        return 0
+    p = argparse.ArgumentParser(prog="python -m cosim.bench", description=__doc__.splitlines()[0])
+    add_arguments(p)
+    return run_cli(p.parse_args(argv), "python -m cosim.bench " + " ".join(argv))
+
+
+def add_arguments(p) -> None:  # noqa: ANN001 - an argparse parser
+    """The options of ``tailsitter bench`` (and ``python -m cosim.bench``)."""
+    p.add_argument("--fmus", default=None, help="folder of built FMUs (default: build this work tree's FMUs)")
+    p.add_argument("--json", default="bench.json", help="JSON file to write (default: bench.json)")
+    p.add_argument("--runs", type=int, default=5, help="timed runs per case (default: 5)")
+    p.add_argument("--stop-time", type=float, default=None, help="horizon of the timed runs (default: V.A's 50 s)")
+    p.add_argument("--no-scaling", action="store_true", help="skip the 10/50/200 s scaling and RSS runs")
+
+
+def run_cli(args, command: str) -> int:  # noqa: ANN001 - argparse namespace
+    """Run the benchmark for parsed options, print the tables and write the JSON."""
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    fmus = Path(args.fmus) if args.fmus else None
+    doc, text = benchmark(fmus, args.runs, args.stop_time, not args.no_scaling, lambda s: print(s, file=sys.stderr))
+    doc["command"] = command.strip()
+    Path(args.json).write_text(json.dumps(doc, indent=2) + "\n")
+    print(text)
+    print(f"\nJSON: {args.json}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""The benchmark's floor is honest: the plain loop over the model code flies the FMU master's trajectory.
+
+No timed assertion: the benchmark's figures are ratios of one run, reported, not tested.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim import runner
+from cosim.bench import main, summarize, table
+from cosim.floor import columns, run_floor
+from cosim.master import simulate
+
+
+@pytest.mark.parametrize("controller", [None, "PDController"])
+def test_floor_equals_the_fmu_master_gauss_seidel(fmu_dir: Path, controller: str | None) -> None:
+    """Sec V.A (MRAC-PP, reproduction preset) and the PD loop, 1 s at h = 0.005 s: every output to 1e-12."""
+    if controller is None:
+        run = runner.prepare(scenario="state-tracking", law="mrac-pp", stop_time=1.0)
+    else:
+        run = runner.prepare(system="closed-loop", controller=controller, step=0.005, stop_time=1.0)
+    floor = run_floor(run.system, run.stop_time, run.step)
+    master = simulate(run.system, fmu_dir, run.stop_time, run.step, coupling="gauss-seidel")
+    assert floor.completed and master.completed
+    assert list(floor.columns) == columns(run.system)
+    assert [c for c in master.columns if c in floor.columns] == list(floor.columns)  # the models' own outputs
+    np.testing.assert_array_equal(floor.time, master.time)
+    for name in floor.columns:
+        scale = max(1.0, float(np.max(np.abs(master[name]))))
+        assert np.max(np.abs(floor[name] - master[name])) <= 1e-12 * scale, name
+
+
+def test_floor_stops_where_the_master_stops(fmu_dir: Path) -> None:
+    """The literal preset leaves its constraint set: both loops stop at the same step, with the same reason."""
+    run = runner.prepare(scenario="state-tracking", law="mrac-pp", preset="literal", stop_time=2.0, step=0.01)
+    floor = run_floor(run.system, run.stop_time, run.step)
+    master = simulate(run.system, fmu_dir, run.stop_time, run.step)
+    assert not floor.completed and not master.completed
+    assert floor.time[-1] == master.time[-1]
+    assert "h_e" in floor.stop_reason and "h_e" in master.stop_reason
+
+
+def test_summary_ratios_and_table() -> None:
+    cases = {
+        "floor": {"wall_s": [1.0, 2.0, 3.0], "completed": True, "t_end": 10.0, "reason": "completed"},
+        "master-gs": {"wall_s": [2.0, 2.4, 9.0], "completed": True, "t_end": 10.0, "reason": "completed"},
+        "fmpy.ssp": {"wall_s": [0.1], "completed": False, "t_end": 0.0, "reason": "refused"},
+        "libcosim": {"wall_s": [4.0, 4.8], "completed": True, "t_end": 10.0, "reason": "completed"},
+    }
+    block = summarize(cases, 10.0)
+    assert block["fastest_peer"] == "libcosim"  # fmpy.ssp did not complete: it is not a peer to beat
+    assert cases["master-gs"]["over_floor"] == pytest.approx(1.2)
+    assert cases["master-gs"]["over_fastest_peer"] == pytest.approx(2.4 / 4.4)
+    assert cases["floor"]["sim_s_per_wall_s"] == pytest.approx(5.0)
+    text = table("t", block)
+    assert "no, at 0 s" in text and "fmpy.ssp: refused" in text
+
+
+def test_bench_cli_writes_the_json(fmu_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "bench.json"
+    assert main(["--fmus", str(fmu_dir), "--json", str(out), "--runs", "1", "--stop-time", "0.05", "--no-scaling"]) == 0
+    doc = json.loads(out.read_text())
+    assert {"master_over_floor", "master_over_fastest_peer"} <= set(doc)
+    va = doc["loops"]["V.A"]["cases"]
+    assert set(va) == {"floor", "master-gs", "master-jacobi", "fmpy.ssp", "libcosim", "ecos"}
+    assert va["master-gs"]["completed"] and va["libcosim"]["completed"] and va["ecos"]["completed"]
+    assert not va["fmpy.ssp"]["completed"]  # its inputs are 0.0 over the first step: the controller refuses it
+    assert doc["loops"]["PD"]["cases"]["fmpy.ssp"]["completed"]
+    assert "master/floor" in capsys.readouterr().out
+
+
+def test_scaling_child_reports_rss(fmu_dir: Path) -> None:
+    from cosim.bench import scaling
+
+    rows = scaling(fmu_dir, cases=("floor",), stops=(0.05,))
+    assert rows[0]["completed"] and rows[0]["rows"] == 11 and rows[0]["peak_rss_mib"] > 10
