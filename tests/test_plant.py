@@ -51,10 +51,12 @@ def run(s: QuadBiplane, t_upper: float, t_lower: float, h: float, t_end: float) 
 
 # ------------------------------------------------------------------ interface
 def test_ports_have_units_descriptions_ranges_and_no_feedthrough() -> None:
-    assert [p.name for p in INPUTS] == ["T_upper", "T_lower"]
-    assert all(p.start == pytest.approx(9.81) for p in INPUTS)
+    assert [p.name for p in INPUTS] == ["T_upper", "T_lower", "F_X", "F_Z", "M_y"]
+    assert all(p.start == pytest.approx(9.81) for p in INPUTS[:2])  # the plant alone hovers
+    assert all(p.start == 0.0 for p in INPUTS[2:])  # diagnostic inputs of actuation = 'direct-forces'
+
     for p in PORTS:
-        assert p.unit in SI_UNITS, p.name
+        assert p.unit in SI_UNITS or (p.kind == "String" and p.unit == ""), p.name
         assert p.description, p.name
     for p in OUTPUTS:
         assert p.depends_on == (), p.name
@@ -246,3 +248,23 @@ def test_crossing_the_alpha_jump_stays_finite() -> None:
         seen.add(math.copysign(1.0, aero(s, p).alpha))
         assert np.all(np.isfinite(s))
     assert seen == {1.0, -1.0}
+
+
+def test_direct_forces_equal_the_thrusts_that_produce_them() -> None:
+    """actuation = 'direct-forces' with (F_X, F_Z, M_y) = (44), (45), (47) of some thrusts is the same plant."""
+    from fmus.plant.dynamics import _rhs_forces, step_forces, thrust_forces
+
+    p = PlantParameters.table2()
+    s0 = np.array([1.0, -2.0, 3.0, -0.5, 1.2, 0.3])
+    T_u, T_l = 7.0, 12.5
+    forces = thrust_forces(float(s0[4]), T_u, T_l, p.l)
+    via_forces = np.array(_rhs_forces(*(float(v) for v in s0[2:]), *forces, p))
+    np.testing.assert_allclose(via_forces, derivatives(s0, T_u, T_l, p), rtol=1e-14, atol=1e-15)
+    # held forces do not turn with theta (held thrusts do): the two steps differ by O(q h^2) only
+    gap = step_forces(s0, *forces, p, 1e-3) - step(s0, T_u, T_l, p, 1e-3)
+    assert 0.0 < np.max(np.abs(gap)) < 1e-5
+    # a force the propellers could not produce (pure horizontal push at hover) is applied as given
+    hover = np.array([0.0, 0.0, 0.0, 0.0, math.pi / 2, 0.0])
+    pushed = step_forces(hover, 2.0, p.m * p.g, 0.0, p, 1e-3)
+    assert pushed[2] == pytest.approx(2.0 / p.m * 1e-3, rel=1e-6)
+    assert pushed[3] == pytest.approx(0.0, abs=1e-10)  # only the drag of 1 mm/s

@@ -60,7 +60,10 @@ def solve_lmi(A_ref: np.ndarray, margin: float = 1e-6, solver: str = "CLARABEL",
     eye = np.eye(n)
     constraints = [M >> eye, M << t * eye, A.T @ M + M @ A << -margin * eye]
     problem = cp.Problem(cp.Minimize(t), constraints)
-    problem.solve(solver=solver)
+    try:
+        problem.solve(solver=solver)
+    except Exception as exc:  # cvxpy.error.SolverError and the solvers' own errors: a refusal, not a crash
+        raise ValueError(f"M_tilde: the LMI (33) solver {solver} failed: {exc}") from exc
     if problem.status not in ("optimal", "optimal_inaccurate") or M.value is None:
         raise ValueError(f"M_tilde: the LMI (33) solver {solver} ended with status {problem.status!r}")
     Mv = 0.5 * (M.value + M.value.T)

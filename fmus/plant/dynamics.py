@@ -36,7 +36,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..common.integrate import rk4
+from ..common.integrate import FloatDerivative, rk4
 
 #: Indices into the state vector.
 X, Z, VX, VZ, THETA, Q = range(6)
@@ -139,9 +139,17 @@ def thrust_forces(theta: float, T_upper: float, T_lower: float, l: float) -> tup
     return T * math.cos(theta), T * math.sin(theta), l * (T_lower - T_upper)
 
 
-def derivatives(state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters) -> np.ndarray:
-    """Time derivative ``[xdot, zdot, xdd, zdd, q, thetadd]`` of the state: (42), (43), (46)."""
-    _, _, vx, vz, theta, q = (float(v) for v in state)
+def _rhs(
+    vx: float, vz: float, theta: float, q: float, thrust: float, m_y: float, p: PlantParameters
+) -> tuple[float, float, float, float, float, float]:
+    """(42), (43), (46) on floats: ``(xdot, zdot, xdd, zdd, q, thetadd)`` for the thrust sum and moment."""
+    return _rhs_forces(vx, vz, theta, q, thrust * math.cos(theta), thrust * math.sin(theta), m_y, p)
+
+
+def _rhs_forces(
+    vx: float, vz: float, theta: float, q: float, f_x: float, f_z: float, m_y: float, p: PlantParameters
+) -> tuple[float, float, float, float, float, float]:
+    """(42), (43), (46) on floats for given propeller forces F_X, F_Z (F_Z > 0 up) and moment M_y."""
     alpha = math.atan2(vz + 0.0, vx + 0.0)
     qbar_s = 0.5 * p.rho * (vx * vx + vz * vz) * p.S
     lift = qbar_s * (p.C_l0 + p.C_la * alpha)
@@ -149,14 +157,16 @@ def derivatives(state: np.ndarray, T_upper: float, T_lower: float, p: PlantParam
     m_a = qbar_s * p.l * (p.C_m0 + p.C_ma * alpha)
     gamma = theta - alpha
     sg, cg = math.sin(gamma), math.cos(gamma)
-    thrust = T_upper + T_lower
-    f_x = thrust * math.cos(theta)
-    f_z = thrust * math.sin(theta)
-    m_y = p.l * (T_lower - T_upper)
     xdd = (f_x - lift * sg - drag * cg) / p.m
     zdd = (-f_z + p.m * p.g - lift * cg + drag * sg) / p.m
     thetadd = (m_y - m_a) / p.I_y
-    return np.array([vx, vz, xdd, zdd, q, thetadd])
+    return vx, vz, xdd, zdd, q, thetadd
+
+
+def derivatives(state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters) -> np.ndarray:
+    """Time derivative ``[xdot, zdot, xdd, zdd, q, thetadd]`` of the state: (42), (43), (46)."""
+    _, _, vx, vz, theta, q = (float(v) for v in state)
+    return np.array(_rhs(vx, vz, theta, q, T_upper + T_lower, p.l * (T_lower - T_upper), p))
 
 
 def step(
@@ -168,8 +178,30 @@ def step(
     (:func:`fmus.common.integrate.rk4`): the result depends on the
     communication step only through the RK4 truncation error of substeps no
     longer than ``h_max``, and only through round-off when every ``h`` is a
-    multiple of ``h_max``.
+    multiple of ``h_max``. The right-hand side is :func:`derivatives` on floats
+    (a :class:`~fmus.common.integrate.FloatDerivative`: the same numbers).
     """
     t_u = float(T_upper)
     t_l = float(T_lower)
-    return rk4(lambda _t, s: derivatives(s, t_u, t_l, p), 0.0, np.asarray(state, dtype=float), h, h_max)
+    thrust, m_y = t_u + t_l, p.l * (t_l - t_u)
+
+    def floats(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
+        return _rhs(vx, vz, theta, q, thrust, m_y, p)
+
+    return rk4(FloatDerivative(floats), 0.0, np.asarray(state, dtype=float), h, h_max)
+
+
+def step_forces(
+    state: np.ndarray, F_X: float, F_Z: float, M_y: float, p: PlantParameters, h: float, h_max: float = 1e-3
+) -> np.ndarray:
+    """Advance ``state`` by ``h`` with the forces F_X, F_Z and the moment M_y held (RK4, as :func:`step`).
+
+    The ``direct-forces`` actuation of the ideal-actuation diagnostic: (42), (43), (46) with the
+    propellers' (44), (45), (47) replaced by commanded forces, i.e. no thrust realization. Not a vehicle.
+    """
+    f_x, f_z, m_y = float(F_X), float(F_Z), float(M_y)
+
+    def floats(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
+        return _rhs_forces(vx, vz, theta, q, f_x, f_z, m_y, p)
+
+    return rk4(FloatDerivative(floats), 0.0, np.asarray(state, dtype=float), h, h_max)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ..common.ports import Port, real_input, real_output, real_parameter
+from ..common.ports import Port, real_input, real_output, real_parameter, string_parameter
 
 #: Smallest value accepted for strictly positive quantities.
 TINY = 1e-9
@@ -14,6 +14,9 @@ _HOVER_THRUST = 2.0 * 9.81 / 2.0  # m g / 2 with Table 1 values: the plant alone
 INPUTS: tuple[Port, ...] = (
     real_input("T_upper", "N", "Sum of the thrusts of the two upper propellers (44), (45), (47)", _HOVER_THRUST),
     real_input("T_lower", "N", "Sum of the thrusts of the two lower propellers (44), (45), (47)", _HOVER_THRUST),
+    real_input("F_X", "N", "Diagnostic: horizontal force, used only if actuation = 'direct-forces'"),
+    real_input("F_Z", "N", "Diagnostic: vertical force (> 0 up), used only if actuation = 'direct-forces'"),
+    real_input("M_y", "N.m", "Diagnostic: pitch moment, used only if actuation = 'direct-forces'"),
 )
 
 _STATE = ()  # outputs are functions of the state only: no direct feedthrough
@@ -57,6 +60,13 @@ PARAMETERS: tuple[Port, ...] = (
         "Longest internal RK4 substep: each communication step is split into equal substeps no longer than this",
         1e-3,
         TINY,
+    ),
+    string_parameter(
+        "actuation",
+        "'thrust' (the vehicle: T_upper, T_lower through (44), (45), (47)) or 'direct-forces' (diagnostic, not a "
+        "vehicle: F_X, F_Z, M_y applied as given, bypassing the thrust realization)",
+        "thrust",
+        ("thrust", "direct-forces"),
     ),
 )
 

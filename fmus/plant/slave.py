@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.slave import PortSlave
-from .dynamics import STATE_NAMES, PlantParameters, aero, initial_state, step
+from .dynamics import STATE_NAMES, PlantParameters, aero, initial_state, step, step_forces
 from .ports import INITIAL, PHYSICAL, PORTS
 
 
@@ -20,6 +20,7 @@ class QuadBiplane(PortSlave):
         self.params = PlantParameters(**{name: float(v[name]) for name in PHYSICAL})  # type: ignore[arg-type]
         self.h_max = float(v["h_max"])  # type: ignore[arg-type]
         self.state: np.ndarray = initial_state(*(float(v[name]) for name in INITIAL))  # type: ignore[arg-type]
+        self.direct = v["actuation"] == "direct-forces"
 
     def evaluate(self) -> None:
         v, s = self.values, self.state
@@ -30,4 +31,8 @@ class QuadBiplane(PortSlave):
 
     def advance(self, t: float, h: float) -> None:
         v = self.values
+        if self.direct:  # diagnostic: commanded forces applied as given (see the actuation parameter)
+            forces = (float(v["F_X"]), float(v["F_Z"]), float(v["M_y"]))  # type: ignore[arg-type]
+            self.state = step_forces(self.state, *forces, self.params, h, self.h_max)
+            return
         self.state = step(self.state, float(v["T_upper"]), float(v["T_lower"]), self.params, h, self.h_max)  # type: ignore[arg-type]
