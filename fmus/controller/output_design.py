@@ -110,7 +110,10 @@ class OutputTrackingDesign:
 def _constraint_matrix(p: OutputParams, A_ref: np.ndarray, check: bool) -> tuple[np.ndarray, float]:
     """M~ from the LMI (33) or the M_tilde parameters; (M~, condition number), verified if ``check``."""
     if p.M_tilde_source == "lmi":
-        sol = solve_lmi(A_ref)
+        try:
+            sol = solve_lmi(A_ref)
+        except ImportError as exc:  # a refusal with what to install, not an FMI fatal error
+            raise ValueError(str(exc)) from exc
         return sol.M, sol.condition
     M = np.asarray(p.M_tilde, float)
     if check:
