@@ -151,6 +151,9 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
     if any_run.diagnostic is not None:
         title += f", diagnostic {any_run.diagnostic.name}"
     lines = [title, ""]
+    if any_run.diagnostic is not None:
+        d = any_run.diagnostic
+        lines += [f"**Diagnostic `{d.name}`, not a vehicle**: {d.summary}. {d.justification}", ""]
     lines.append(f"Communication step {any_run.step} s, stop time {any_run.stop_time} s.")
     lines.append("")
     table_rows = {law.upper(): m for law, m in metrics.items()}
@@ -164,9 +167,7 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
     if scenario.figures == "output-tracking" and {"mrac-output", "mrac-pp-output"} <= set(metrics):
         lines += ["", "## The paper's claims", ""]
         lines += [c.line() for c in output_tracking_claims(metrics["mrac-output"], metrics["mrac-pp-output"])]
-    if any_run.diagnostic is not None:
-        d = any_run.diagnostic
-        lines += ["", f"**Diagnostic `{d.name}`, not a vehicle**: {d.summary}. {d.justification}"]
+
     lines += ["", "## Deviations from the literal paper in this preset", ""]
     if any_run.deviations:
         for d in any_run.deviations:
