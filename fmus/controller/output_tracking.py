@@ -33,7 +33,7 @@ from .output_laws import OutputLaws, pi_tracking, unpack_output
 from .output_parameters import OutputParams
 from .reference_model import HeldInputStepper
 from .regressors import phi_inner, phi_outer
-from .state_tracking import REFERENCE_INPUTS, _read, plant_vector
+from .state_tracking import REFERENCE_INPUTS, _read, error_outputs, plant_vector
 
 _ROWS = list(OUTPUT_ROWS)
 
@@ -175,12 +175,7 @@ class OutputTrackingController:
             "x_ref": float(self.x_ref[5]),
             "z_ref": float(self.x_ref[6]),
             "K_norm": float(np.linalg.norm(self.k)),
-            "e_theta": float(e[3]),
-            "e_q": float(e[4]),
-            "e_x": float(e[5]),
-            "e_z": float(e[6]),
-            "e_vx": float(e[7]),
-            "e_vz": float(e[8]),
+            **error_outputs(e[3:]),
             "eMe_inner": float(e[3:5] @ M[3:5, 3:5] @ e[3:5]),
             "eMe_outer": float(e[5:] @ M[5:, 5:] @ e[5:]),
             "theta_cmd_branch": float(command_pitch_branch(F_X, F_Z, self._weight, c.eps_X, c.eps_Z)),

@@ -13,11 +13,10 @@ from .output_parameters import OutputParams
 from .output_tracking import OutputTrackingController
 from .parameters import OUTPUT_LAWS, ControllerParams
 from .ports import PORTS
-from .state_tracking import OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, StateTrackingController
+from .state_tracking import ERROR_OUTPUTS, OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, StateTrackingController
 
 #: The augmented error e~ (12), (13) of the output laws; [0_3; e] for the state-tracking laws.
 E_TILDE = tuple(f"e_tilde[{k + 1}]" for k in range(9))
-_E_STATE = ("e_theta", "e_q", "e_x", "e_z", "e_vx", "e_vz")
 
 _STATE_KEY = "__mrac_controller_state__"
 
@@ -99,7 +98,7 @@ class MRACController(PortSlave):
             for name in E_TILDE:
                 self.values[name] = out[name]
         else:
-            for name, value in zip(E_TILDE, (0.0, 0.0, 0.0, *(out[n] for n in _E_STATE)), strict=True):
+            for name, value in zip(E_TILDE, (0.0, 0.0, 0.0, *(out[n] for n in ERROR_OUTPUTS)), strict=True):
                 self.values[name] = value
 
     def advance(self, t: float, h: float) -> None:

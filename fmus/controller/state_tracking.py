@@ -30,6 +30,8 @@ from .regressors import phi_inner, phi_outer, pi_inner, pi_outer
 PLANT_INPUTS = ("x", "z", "vx", "vz", "theta", "q")
 #: Reference inputs, in the order a sequence is read.
 REFERENCE_INPUTS = ("x_user", "z_user", "vx_user", "vz_user", "ax_user", "az_user")
+#: Output names of the tracking error e = x_p - x_ref, in the order of x_p (also entries 4-9 of e~).
+ERROR_OUTPUTS = ("e_theta", "e_q", "e_x", "e_z", "e_vx", "e_vz")
 #: Keys of :meth:`StateTrackingController.outputs` that are FMU outputs.
 OUTPUTS = (
     "F_X F_Z M_y theta_cmd u_inner u_outer_1 u_outer_2 eMe eMe_bound h_e L_hat D_hat M_hat theta_ref x_ref "
@@ -50,6 +52,11 @@ def plant_vector(plant_state: Mapping[str, float] | Sequence[float] | np.ndarray
     """x_p = [theta, thetadot, x, z, xdot, zdot] from the plant's outputs (mapping or (x, z, vx, vz, theta, q))."""
     x, z, vx, vz, theta, q = _read(plant_state, PLANT_INPUTS)
     return np.array([theta, q, x, z, vx, vz])
+
+
+def error_outputs(e: np.ndarray) -> dict[str, float]:
+    """The :data:`ERROR_OUTPUTS` entries of an outputs dict from e = x_p - x_ref (6 entries, x_p's order)."""
+    return {name: float(v) for name, v in zip(ERROR_OUTPUTS, e, strict=True)}
 
 
 class StateTrackingController:
@@ -195,12 +202,7 @@ class StateTrackingController:
             "x_ref": float(self.x_ref[2]),
             "z_ref": float(self.x_ref[3]),
             "K_norm": float(np.linalg.norm(self.k)),
-            "e_theta": float(e[0]),
-            "e_q": float(e[1]),
-            "e_x": float(e[2]),
-            "e_z": float(e[3]),
-            "e_vx": float(e[4]),
-            "e_vz": float(e[5]),
+            **error_outputs(e),
             "eMe_inner": b.eMe_inner,
             "eMe_outer": b.eMe_outer,
             "theta_cmd_branch": float(command_pitch_branch(F_X, F_Z, self._weight, p.eps_X, p.eps_Z)),
