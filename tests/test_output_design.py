@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from fmus.controller.design import lyapunov
-from fmus.controller.lmi import lmi_residual
+from fmus.controller.design import lmi_max_eig, lyapunov
 from fmus.controller.output_design import augmented_matrices, build_output_design, output_matrix, riccati
 from fmus.controller.output_laws import OutputLaws, unpack_output
 from fmus.controller.output_parameters import OutputParams
@@ -62,7 +61,7 @@ def test_lmi_33_solution_is_verified_and_of_smallest_condition(design) -> None:
     np.testing.assert_allclose(M, M.T, atol=0)
     eig = np.linalg.eigvalsh(M)
     assert eig[0] >= 1.0 - 1e-6  # the normalization M~ >= I
-    assert lmi_residual(design.A_ref, M) <= 0.0  # (33) holds, strictly by the margin
+    assert lmi_max_eig(design.A_ref, M) <= 0.0  # (33) holds, strictly by the margin
     assert design.M_condition == pytest.approx(eig[-1] / eig[0], rel=1e-9)
     # the objective: no M~ >= I satisfying (33) has eigenvalues below 0.99 t* (a second, feasibility-only solve)
     cp = pytest.importorskip("cvxpy")
@@ -165,7 +164,7 @@ def test_hypotheses_of_thm_iii2_are_refused_with_their_names(values: dict, messa
 
 def test_m_tilde_parameter_violating_33_is_refused(design) -> None:
     bad = {f"M_tilde[{i + 1},{j + 1}]": float(i == j) for i in range(9) for j in range(9)}  # I: not a solution
-    assert lmi_residual(design.A_ref, np.eye(9)) > 0.0
+    assert lmi_max_eig(design.A_ref, np.eye(9)) > 0.0
     with pytest.raises(ValueError, match=r"LMI \(33\) requires <= 0"):
         OutputTrackingController(OutputParams.paper(M_tilde_source="parameter", **bad))
     good = {f"M_tilde[{i + 1},{j + 1}]": float(design.M[i, j]) for i in range(9) for j in range(9)}

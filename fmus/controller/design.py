@@ -94,11 +94,11 @@ def check_spd(name: str, M: np.ndarray, rtol: float = 1e-12) -> float:
     return lo
 
 
-def check_lmi(A_ref: np.ndarray, M: np.ndarray, rtol: float = 1e-10) -> float:
-    """Refuse M violating LMI (22) A_ref^T M + M A_ref <= 0; return the largest eigenvalue."""
+def check_lmi(A_ref: np.ndarray, M: np.ndarray, rtol: float = 1e-10, name: str = "M", lmi: str = "LMI (22)") -> float:
+    """Refuse M violating A_ref^T M + M A_ref <= 0 (LMI (22), or (33) for M~); return the largest eigenvalue."""
     v = lmi_max_eig(A_ref, M)
     if v > rtol * max(1.0, float(np.linalg.norm(M))):
-        raise ValueError(f"M: max eigenvalue of A_ref^T M + M A_ref = {v:.6g} > 0: LMI (22) requires <= 0")
+        raise ValueError(f"{name}: max eigenvalue of A_ref^T M + M A_ref = {v:.6g} > 0: {lmi} requires <= 0")
     return v
 
 

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .design import lmi_max_eig
+
 
 @dataclass(frozen=True)
 class LMISolution:
@@ -32,12 +34,6 @@ class LMISolution:
     lmi_max: float
     solver: str
     status: str
-
-
-def lmi_residual(A_ref: np.ndarray, M: np.ndarray) -> float:
-    """Largest eigenvalue of A~_ref^T M~ + M~ A~_ref: (33) holds iff it is <= 0."""
-    S = A_ref.T @ M + M @ A_ref
-    return float(np.max(np.linalg.eigvalsh(0.5 * (S + S.T))))
 
 
 def solve_lmi(A_ref: np.ndarray, margin: float = 1e-6, solver: str = "CLARABEL", **options: float) -> LMISolution:
@@ -68,7 +64,7 @@ def solve_lmi(A_ref: np.ndarray, margin: float = 1e-6, solver: str = "CLARABEL",
         raise ValueError(f"M_tilde: the LMI (33) solver {solver} ended with status {problem.status!r}")
     Mv = 0.5 * (M.value + M.value.T)
     eig = np.linalg.eigvalsh(Mv)
-    lmi = lmi_residual(A, Mv)
+    lmi = lmi_max_eig(A, Mv)
     if not eig[0] > 0.0:
         raise ValueError(f"M_tilde: the LMI solution has smallest eigenvalue {eig[0]:.3g} <= 0")
     if lmi > 1e-9 * float(np.linalg.norm(Mv)):

@@ -20,8 +20,10 @@ from scipy.linalg import solve_continuous_are
 from .design import (
     check_hurwitz,
     check_initial_gain,
+    check_lmi,
     check_rate,
     check_spd,
+    lmi_max_eig,
     lyapunov,
     lyapunov_residual,
     matching_gain,
@@ -29,7 +31,7 @@ from .design import (
     min_real_eig,
     plant_matrices,
 )
-from .lmi import lmi_residual, solve_lmi
+from .lmi import solve_lmi
 from .output_parameters import OutputParams
 
 #: Rows of x_p = [theta, thetadot, x_A, z_A, xdot_A, zdot_A] that make up y = [theta, x_A, z_A] (Sec IV.E).
@@ -118,11 +120,7 @@ def _constraint_matrix(p: OutputParams, A_ref: np.ndarray, check: bool) -> tuple
     M = np.asarray(p.M_tilde, float)
     if check:
         check_spd("M_tilde", M)
-        v = lmi_residual(A_ref, M)
-        if v > 1e-10 * max(1.0, float(np.linalg.norm(M))):
-            raise ValueError(
-                f"M_tilde: max eigenvalue of A~_ref^T M~ + M~ A~_ref = {v:.6g} > 0: LMI (33) requires <= 0"
-            )
+        check_lmi(A_ref, M, name="M_tilde", lmi="LMI (33)")
     eig = np.linalg.eigvalsh(0.5 * (M + M.T))
     return M, float(eig[-1] / eig[0]) if eig[0] > 0 else float("inf")
 
@@ -190,7 +188,7 @@ def build_output_design(p: OutputParams, check: bool = True) -> OutputTrackingDe
         residual_lyapunov_y=lyapunov_residual(A_ref, P_y, Q_y),
         residual_lyapunov_transient=lyapunov_residual(A_tr, P_tr, Q_tr) if pp else 0.0,
         residual_matching_e=res_e,
-        lmi_max=lmi_residual(A_ref, M),
+        lmi_max=lmi_max_eig(A_ref, M),
         M_condition=cond,
         re_max_ref=max_real_eig(A_ref),
         re_min_ref=min_real_eig(A_ref),
