@@ -15,7 +15,7 @@ import numpy as np
 
 from .output_specs import OUTPUT_CHOICES, OUTPUT_SPECS
 from .parameters import ControllerParams, default_values
-from .specs import Value, matrix_of, vector_of
+from .specs import Value, check_positive_diagonal, matrix_of, vector_of
 
 
 @dataclass(frozen=True)
@@ -81,13 +81,7 @@ class OutputParams:
         if not (math.isfinite(self.kappa) and self.kappa > 0.0):
             raise ValueError(f"kappa = {self.kappa!r}: must be finite and > 0")
         for name in ("Q_LQR", "R_LQR", "Q_y", "Q_tilde_transient", "Gamma_tilde", "Gamma_tilde_g"):
-            vec = getattr(self, name)
-            k = int(np.argmin(vec))
-            if not (np.all(np.isfinite(vec)) and vec[k] > 0.0):
-                raise ValueError(
-                    f"{name}[{k + 1}] = {float(vec[k])!r}: {name} must be symmetric positive definite "
-                    f"(diagonal entries > 0)"
-                )
+            check_positive_diagonal(name, getattr(self, name))
         for name in ("D_p", "A_tilde_transient", "M_tilde"):
             A = getattr(self, name)
             if not np.all(np.isfinite(A)):

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .output_specs import OUTPUT_SPECS
-from .specs import Spec, Value, matrix_of, vector_of
+from .specs import Spec, Value, check_positive_diagonal, matrix_of, vector_of
 from .specs import matrix_specs as _matrix
 from .specs import vector_specs as _vector
 
@@ -222,10 +222,4 @@ class ControllerParams:
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f"{name} = {v!r}: must be finite and > 0")
         for name in ("Gamma_inner", "Gamma_outer", "Gamma_g", "Q", "Q_transient"):
-            vec = getattr(self, name)
-            k = int(np.argmin(vec))
-            if not (np.all(np.isfinite(vec)) and vec[k] > 0.0):
-                raise ValueError(
-                    f"{name}[{k + 1}] = {float(vec[k])!r}: "
-                    f"{name} must be symmetric positive definite (diagonal entries > 0)"
-                )
+            check_positive_diagonal(name, getattr(self, name))

@@ -53,3 +53,13 @@ def matrix_of(values: Mapping[str, Value], base: str, rows: int, cols: int) -> n
 def vector_of(values: Mapping[str, Value], base: str, n: int) -> np.ndarray:
     """The vector ``base`` read back from flat names ``base[k]``."""
     return np.array([float(values[k]) for k in vector_names(base, n)])
+
+
+def check_positive_diagonal(name: str, diagonal: np.ndarray) -> None:
+    """Refuse a diagonal matrix parameter ``name[k]`` that is not symmetric positive definite."""
+    k = int(np.argmin(diagonal))
+    if not (np.all(np.isfinite(diagonal)) and diagonal[k] > 0.0):
+        raise ValueError(
+            f"{name}[{k + 1}] = {float(diagonal[k])!r}: "
+            f"{name} must be symmetric positive definite (diagonal entries > 0)"
+        )
