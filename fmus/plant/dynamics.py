@@ -16,6 +16,12 @@ The equations are implemented exactly as printed in the paper:
   coefficients linear in alpha, (51)-(53);
 - ``alpha = atan2(zdot, xdot)`` and ``gamma = theta - alpha`` (text after (45)).
 
+Wind (DESIGN.md 10): the paper's ``v`` is the velocity relative to the freestream, so with an
+inertial wind ``(w_x, w_z)`` (Z down) the aerodynamics (alpha, gamma, L, D, M_a) use the airspeed
+``[xdot - w_x, zdot - w_z]``, formed in one place (:func:`airspeed`), while the kinematics keep the
+ground velocity. With no wind (the default ``w_x = w_z = 0``) every number is the still-air one to the
+bit (``v - 0.0 == v``).
+
 Two properties of the paper's ``alpha`` are kept on purpose (DESIGN.md 1, 13):
 
 - at zero speed ``alpha = atan2(0, 0) = 0`` and every aerodynamic term vanishes
@@ -115,13 +121,17 @@ def angle_of_attack(vx: float, vz: float) -> float:
     return math.atan2(float(vz) + 0.0, float(vx) + 0.0)
 
 
-def aero(state: np.ndarray, p: PlantParameters) -> Aero:
-    """Angle of attack, flight-path angle, lift, drag and aerodynamic moment at ``state``.
+def airspeed(vx: float, vz: float, w_x: float, w_z: float) -> tuple[float, float]:
+    """The velocity relative to the air, ``[xdot - w_x, zdot - w_z]``: the paper's v in a wind (DESIGN.md 10)."""
+    return vx - w_x, vz - w_z
 
-    ``L``, ``D`` and ``M_a`` as defined after (45) and (47), with (51)-(53).
+
+def aero(state: np.ndarray, p: PlantParameters, w_x: float = 0.0, w_z: float = 0.0) -> Aero:
+    """Angle of attack, flight-path angle, lift, drag and aerodynamic moment at ``state`` in the wind ``w``.
+
+    ``L``, ``D`` and ``M_a`` as defined after (45) and (47), with (51)-(53), of the airspeed (:func:`airspeed`).
     """
-    vx = float(state[VX])
-    vz = float(state[VZ])
+    vx, vz = airspeed(float(state[VX]), float(state[VZ]), w_x, w_z)
     alpha = angle_of_attack(vx, vz)
     qbar_s = 0.5 * p.rho * (vx * vx + vz * vz) * p.S
     return Aero(
@@ -140,18 +150,36 @@ def thrust_forces(theta: float, T_upper: float, T_lower: float, l: float) -> tup
 
 
 def _rhs(
-    vx: float, vz: float, theta: float, q: float, thrust: float, m_y: float, p: PlantParameters
+    vx: float,
+    vz: float,
+    theta: float,
+    q: float,
+    thrust: float,
+    m_y: float,
+    p: PlantParameters,
+    w_x: float = 0.0,
+    w_z: float = 0.0,
 ) -> tuple[float, float, float, float, float, float]:
     """(42), (43), (46) on floats: ``(xdot, zdot, xdd, zdd, q, thetadd)`` for the thrust sum and moment."""
-    return _rhs_forces(vx, vz, theta, q, thrust * math.cos(theta), thrust * math.sin(theta), m_y, p)
+    return _rhs_forces(vx, vz, theta, q, thrust * math.cos(theta), thrust * math.sin(theta), m_y, p, w_x, w_z)
 
 
 def _rhs_forces(
-    vx: float, vz: float, theta: float, q: float, f_x: float, f_z: float, m_y: float, p: PlantParameters
+    vx: float,
+    vz: float,
+    theta: float,
+    q: float,
+    f_x: float,
+    f_z: float,
+    m_y: float,
+    p: PlantParameters,
+    w_x: float = 0.0,
+    w_z: float = 0.0,
 ) -> tuple[float, float, float, float, float, float]:
-    """(42), (43), (46) on floats for given propeller forces F_X, F_Z (F_Z > 0 up) and moment M_y."""
-    alpha = math.atan2(vz + 0.0, vx + 0.0)
-    qbar_s = 0.5 * p.rho * (vx * vx + vz * vz) * p.S
+    """(42), (43), (46) on floats for given propeller forces F_X, F_Z (F_Z > 0 up) and moment M_y, wind w."""
+    va_x, va_z = airspeed(vx, vz, w_x, w_z)  # DESIGN 10: the aerodynamics see the air, the kinematics the ground
+    alpha = math.atan2(va_z + 0.0, va_x + 0.0)
+    qbar_s = 0.5 * p.rho * (va_x * va_x + va_z * va_z) * p.S
     lift = qbar_s * (p.C_l0 + p.C_la * alpha)
     drag = qbar_s * (p.C_d0 + p.C_da * alpha)
     m_a = qbar_s * p.l * (p.C_m0 + p.C_ma * alpha)
@@ -163,16 +191,25 @@ def _rhs_forces(
     return vx, vz, xdd, zdd, q, thetadd
 
 
-def derivatives(state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters) -> np.ndarray:
-    """Time derivative ``[xdot, zdot, xdd, zdd, q, thetadd]`` of the state: (42), (43), (46)."""
+def derivatives(
+    state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters, w_x: float = 0.0, w_z: float = 0.0
+) -> np.ndarray:
+    """Time derivative ``[xdot, zdot, xdd, zdd, q, thetadd]`` of the state in the wind ``w``: (42), (43), (46)."""
     _, _, vx, vz, theta, q = (float(v) for v in state)
-    return np.array(_rhs(vx, vz, theta, q, T_upper + T_lower, p.l * (T_lower - T_upper), p))
+    return np.array(_rhs(vx, vz, theta, q, T_upper + T_lower, p.l * (T_lower - T_upper), p, w_x, w_z))
 
 
 def step(
-    state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters, h: float, h_max: float = 1e-3
+    state: np.ndarray,
+    T_upper: float,
+    T_lower: float,
+    p: PlantParameters,
+    h: float,
+    h_max: float = 1e-3,
+    w_x: float = 0.0,
+    w_z: float = 0.0,
 ) -> np.ndarray:
-    """Advance ``state`` by ``h`` seconds with the thrusts held (zero-order hold), by RK4.
+    """Advance ``state`` by ``h`` seconds with the thrusts and the wind held (zero-order hold), by RK4.
 
     The step is split into ``ceil(h / h_max)`` equal RK4 substeps
     (:func:`fmus.common.integrate.rk4`): the result depends on the
@@ -184,24 +221,34 @@ def step(
     t_u = float(T_upper)
     t_l = float(T_lower)
     thrust, m_y = t_u + t_l, p.l * (t_l - t_u)
+    w_x, w_z = float(w_x), float(w_z)
 
     def floats(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
-        return _rhs(vx, vz, theta, q, thrust, m_y, p)
+        return _rhs(vx, vz, theta, q, thrust, m_y, p, w_x, w_z)
 
     return rk4(FloatDerivative(floats), 0.0, np.asarray(state, dtype=float), h, h_max)
 
 
 def step_forces(
-    state: np.ndarray, F_X: float, F_Z: float, M_y: float, p: PlantParameters, h: float, h_max: float = 1e-3
+    state: np.ndarray,
+    F_X: float,
+    F_Z: float,
+    M_y: float,
+    p: PlantParameters,
+    h: float,
+    h_max: float = 1e-3,
+    w_x: float = 0.0,
+    w_z: float = 0.0,
 ) -> np.ndarray:
-    """Advance ``state`` by ``h`` with the forces F_X, F_Z and the moment M_y held (RK4, as :func:`step`).
+    """Advance ``state`` by ``h`` with the forces F_X, F_Z, the moment M_y and the wind held (RK4, as :func:`step`).
 
     The ``direct-forces`` actuation of the ideal-actuation diagnostic: (42), (43), (46) with the
     propellers' (44), (45), (47) replaced by commanded forces, i.e. no thrust realization. Not a vehicle.
     """
     f_x, f_z, m_y = float(F_X), float(F_Z), float(M_y)
+    w_x, w_z = float(w_x), float(w_z)
 
     def floats(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
-        return _rhs_forces(vx, vz, theta, q, f_x, f_z, m_y, p)
+        return _rhs_forces(vx, vz, theta, q, f_x, f_z, m_y, p, w_x, w_z)
 
     return rk4(FloatDerivative(floats), 0.0, np.asarray(state, dtype=float), h, h_max)

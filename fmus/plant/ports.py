@@ -17,9 +17,11 @@ INPUTS: tuple[Port, ...] = (
     real_input("F_X", "N", "Diagnostic: horizontal force, used only if actuation = 'direct-forces'"),
     real_input("F_Z", "N", "Diagnostic: vertical force (> 0 up), used only if actuation = 'direct-forces'"),
     real_input("M_y", "N.m", "Diagnostic: pitch moment, used only if actuation = 'direct-forces'"),
+    real_input("w_x", "m/s", "Wind along inertial X, held over the step: the aerodynamics use xdot - w_x (DESIGN 10)"),
+    real_input("w_z", "m/s", "Wind along inertial Z (down), held over the step: the aerodynamics use zdot - w_z"),
 )
 
-_STATE = ()  # outputs are functions of the state only: no direct feedthrough
+_STATE = ()  # outputs are functions of the state only: no direct feedthrough (the wind acts through the step)
 
 OUTPUTS: tuple[Port, ...] = (
     real_output("x", "m", "Position x_A along the inertial X axis (forward) (42)", _STATE),
@@ -28,7 +30,9 @@ OUTPUTS: tuple[Port, ...] = (
     real_output("vz", "m/s", "Velocity z_A dot along Z (down) (43)", _STATE),
     real_output("theta", "rad", "Pitch angle; pi/2 is hover with the thrust pointing up (46)", _STATE),
     real_output("q", "rad/s", "Pitch rate theta dot (46)", _STATE),
-    real_output("alpha", "rad", "Diagnostic: alpha = atan2(vz, vx) as defined after (45), 0 at rest", _STATE),
+    real_output(
+        "alpha", "rad", "Diagnostic: alpha = atan2(vz - w_z, vx - w_x) as defined after (45), 0 at rest", _STATE
+    ),
     real_output("gamma", "rad", "Diagnostic: gamma = theta - alpha as defined after (45)", _STATE),
     real_output("L", "N", "Diagnostic: lift 0.5 rho |v|^2 S C_l(alpha), (52)", _STATE),
     real_output("D", "N", "Diagnostic: drag 0.5 rho |v|^2 S C_d(alpha), (51)", _STATE),

@@ -21,18 +21,22 @@ class QuadBiplane(PortSlave):
         self.h_max = float(v["h_max"])  # type: ignore[arg-type]
         self.state: np.ndarray = initial_state(*(float(v[name]) for name in INITIAL))  # type: ignore[arg-type]
         self.direct = v["actuation"] == "direct-forces"
+        #: The wind of the last step (before the first: the inputs at initialization). The diagnostic
+        #: outputs use it, so that no output depends on the current input (no direct feedthrough).
+        self.wind = (float(v["w_x"]), float(v["w_z"]))  # type: ignore[arg-type]
 
     def evaluate(self) -> None:
         v, s = self.values, self.state
         for i, name in enumerate(STATE_NAMES):
             v[name] = float(s[i])
-        a = aero(s, self.params)
+        a = aero(s, self.params, *self.wind)
         v["alpha"], v["gamma"], v["L"], v["D"], v["M_a"] = a
 
     def advance(self, t: float, h: float) -> None:
         v = self.values
+        self.wind = w = (float(v["w_x"]), float(v["w_z"]))  # type: ignore[arg-type]
         if self.direct:  # diagnostic: commanded forces applied as given (see the actuation parameter)
             forces = (float(v["F_X"]), float(v["F_Z"]), float(v["M_y"]))  # type: ignore[arg-type]
-            self.state = step_forces(self.state, *forces, self.params, h, self.h_max)
+            self.state = step_forces(self.state, *forces, self.params, h, self.h_max, *w)
             return
-        self.state = step(self.state, float(v["T_upper"]), float(v["T_lower"]), self.params, h, self.h_max)  # type: ignore[arg-type]
+        self.state = step(self.state, float(v["T_upper"]), float(v["T_lower"]), self.params, h, self.h_max, *w)  # type: ignore[arg-type]
