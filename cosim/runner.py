@@ -15,7 +15,8 @@ from .core.master import Master
 from .core.results import Results
 from .core.stops import StopRules
 from .core.system import System, fmu_filename
-from .loop.systems import closed_loop, load
+from .loop.disturbances import Disturbances
+from .loop.systems import NO_DISTURBANCES, closed_loop, load, with_disturbances
 
 DEFAULT_OPEN_LOOP_STOP = 10.0
 DEFAULT_OPEN_LOOP_STEP = 0.01
@@ -47,6 +48,7 @@ class Run:
     preset: str | None = None
     deviations: tuple[scenarios.Deviation, ...] = field(default=())
     diagnostic: scenarios.Diagnostic | None = None
+    disturbances: Disturbances = NO_DISTURBANCES
 
 
 def coerce(value: str) -> float | str:
@@ -68,6 +70,7 @@ def prepare(
     step: float | None = None,
     without: tuple[str, ...] = (),
     diagnostic: str | None = None,
+    disturbances: Disturbances = NO_DISTURBANCES,
 ) -> Run:
     """Resolve the command-line choices into a :class:`Run`.
 
@@ -75,6 +78,7 @@ def prepare(
     the preset and law; without one, the system (default ``open-loop``) runs
     with its own parameters. ``sets`` come last and win. ``diagnostic`` names one of the scenario's
     :class:`~cosim.paper.scenario.Diagnostic` (a labelled non-vehicle run: its system and values on top of the preset).
+    ``disturbances`` wires the optional components of DESIGN 10 into the system, with their presets (before ``sets``).
     """
     sets = {k: coerce(v) for k, v in (sets or {}).items()}
     if scenario is not None:
@@ -93,16 +97,19 @@ def prepare(
         if diag is not None:
             label += f" [diagnostic: {diag.name}]"
         sys_ = sys_.with_parameters({k: v for k, v in params.items() if k.split(".")[0] in sys_.components})
+        sys_ = with_disturbances(sys_, disturbances)
         stop = sc.stop_time if stop_time is None else stop_time
         h = sc.step if step is None else step
-        run = Run(label, sys_, stop, h, sc, law, preset, deviations, diag)
+        run = Run(label, sys_, stop, h, sc, law, preset, deviations, diag, disturbances)
     else:
         if law or preset or without or diagnostic:
             raise TailsitterError("--law, --preset, --without and --diagnostic need --scenario")
-        sys_ = load(system or "open-loop")
+        sys_ = with_disturbances(load(system or "open-loop"), disturbances)
         stop = DEFAULT_OPEN_LOOP_STOP if stop_time is None else stop_time
         h = DEFAULT_OPEN_LOOP_STEP if step is None else step
-        run = Run(sys_.name, sys_, stop, h)
+        run = Run(sys_.name, sys_, stop, h, disturbances=disturbances)
+    if disturbances.components:
+        run.label += f" + {disturbances.label()}"
     if controller is not None:
         run.system = replace_controller(run.system, controller)
         if run.scenario is not None:
@@ -226,6 +233,8 @@ def run_metrics(run: Run, results: Results) -> dict:
         "deviations": [d.name for d in run.deviations],
         "diagnostic": run.diagnostic.name if run.diagnostic else None,
     }
+    if run.disturbances.components:  # only when on: with all off, metrics.json is what it always was
+        metrics["run"]["disturbances"] = run.disturbances.to_json()
     return metrics
 
 

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..core.errors import TailsitterError
-from .options import assignments, limits
+from .options import assignments, disturbances, limits
 
 
 def _progress_bar(n: int):  # noqa: ANN202 - returns a callback
@@ -42,6 +42,7 @@ def _prepare(args: argparse.Namespace, scenario: str | None):  # noqa: ANN202 - 
         step=args.step,
         without=tuple(args.without),
         diagnostic=getattr(args, "diagnostic", None),
+        disturbances=disturbances(args),
     )
 
 
@@ -129,6 +130,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             without=tuple(args.without),
             controller=args.controller,
             diagnostic=args.diagnostic,
+            disturbances=disturbances(args),
         )
         for law in (args.laws or sc.laws)
     }

@@ -15,6 +15,7 @@ from typing import NoReturn
 
 from ..core.errors import TailsitterError
 from ..core.kernel import COUPLINGS
+from ..loop.disturbances import WIND_MODES, Disturbances
 
 #: Largest number of timed runs ``bench`` accepts.
 MAX_RUNS = 1000
@@ -143,6 +144,34 @@ def add_model_options(p: argparse.ArgumentParser, stop_help: str) -> None:
     p.add_argument("--stop-time", type=positive_seconds, default=None, help=stop_help)
     p.add_argument("--step", type=positive_seconds, default=None, help="communication step [s]")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter: plant.m=2.5")
+    add_disturbance_options(p)
+
+
+def add_disturbance_options(p: argparse.ArgumentParser) -> None:
+    """The optional components of DESIGN 10, each one option; their presets: docs/disturbances.md."""
+    p.add_argument(
+        "--wind",
+        default=None,
+        choices=WIND_MODES,
+        help="add the Wind FMU: a 2 m/s head wind, a 3 m/s downward 1-cosine gust at 12 s, or light Dryden "
+        "turbulence (then --set wind.W20=15.43 for moderate, wind.seed=N)",
+    )
+    p.add_argument(
+        "--sensors",
+        action="store_true",
+        help="add the Sensors FMU between the plant and the controller and allocator (white noise of an "
+        "RTK-GNSS/IMU grade; --set sensors.noise_x=...)",
+    )
+    p.add_argument(
+        "--motors",
+        action="store_true",
+        help="add the Motors FMU between the allocator and the plant (30 ms lag, 0 <= T <= m g per pair)",
+    )
+
+
+def disturbances(args: argparse.Namespace) -> Disturbances:
+    """The optional components the options turn on."""
+    return Disturbances(args.wind, args.sensors, args.motors)
 
 
 def add_loop_options(p: argparse.ArgumentParser, stop_help: str) -> None:

@@ -97,16 +97,20 @@ def fmu_filename(entry: str) -> str:
 
 def read(path: str | Path) -> System:
     """A system from a JSON system file (the format of the module docstring)."""
+    return parse(read_json(path), Path(path).stem)
+
+
+def read_json(path: str | Path) -> object:
+    """The JSON content of a system file, or a one-line error naming it."""
     path = Path(path)
     if not path.exists():
         raise SystemDescriptionError(f"system file {str(path)!r} does not exist")
     try:
-        data = json.loads(path.read_text())
+        return json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise SystemDescriptionError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise SystemDescriptionError(f"{path}: cannot be read ({exc})") from None
-    return parse(data, path.stem)
 
 
 def parse(data: object, name: str = "system") -> System:

@@ -163,6 +163,8 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
         d = any_run.diagnostic
         lines += [f"**Diagnostic `{d.name}`, not a vehicle**: {d.summary}. {d.justification}", ""]
     lines.append(f"Communication step {any_run.step} s, stop time {any_run.stop_time} s.")
+    if any_run.disturbances.components:
+        lines.append(f"Disturbances (DESIGN 10, docs/disturbances.md): {any_run.disturbances.label()}.")
     lines.append("")
     table_rows = {law.upper(): m for law, m in metrics.items()}
     lines.append(metrics_table(table_rows, paper_rows(scenario.section)))

@@ -17,6 +17,10 @@ _HOVER_THRUST = 2.0 * 9.81 / 2.0  # m g / 2 with Table 1 values, as the plant's 
 
 PAIRS = ("T_upper", "T_lower")
 
+#: The output of the allocator each input carries (``T_upper_cmd`` <- ``allocator.T_upper``): how a loop wires
+#: the motors in.
+SOURCES: dict[str, str] = {f"{pair}_cmd": pair for pair in PAIRS}
+
 INPUTS: tuple[Port, ...] = (
     real_input(
         "T_upper_cmd", "N", "Commanded thrust of the upper propeller pair (from the allocator, (63))", _HOVER_THRUST

@@ -27,6 +27,9 @@ _CHANNELS = (
 
 INPUT_NAMES = tuple(f"{name}_true" for name in CHANNELS)
 
+#: The output of the plant each input measures (``x_true`` <- ``plant.x``): how a loop wires the sensors in.
+SOURCES: dict[str, str] = {f"{name}_true": name for name in CHANNELS}
+
 INPUTS: tuple[Port, ...] = tuple(
     real_input(f"{name}_true", unit, f"True {what} (from the plant)", start) for name, unit, what, start in _CHANNELS
 )
