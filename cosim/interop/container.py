@@ -3,8 +3,9 @@
 Built with ``fmucontainer`` (fmu-manipulation-toolbox) from a JSON assembly written here: one
 embedded FMU per component (instance names are the component names), every connection as a link,
 the parameter values as start values of the embedded FMUs, and as container outputs the reference
-trajectory, the thrusts and the plant's states (by their port names: ``x_user``, ``T_upper``, ``x``,
-...; ``<component>_<port>`` if two components share a port name).
+trajectory, the thrusts and the plant's states, and the wind and the motors' thrusts when the loop has
+them (by their port names: ``x_user``, ``T_upper``, ``x``, ...; ``<component>_<port>`` if two components
+share a port name, as the allocator's and the motors' thrusts do).
 
 The container steps its FMUs in parallel mode: all of them step, then all outputs are read and the
 inputs are set before the next step: the project's Jacobi coupling with ``propagate``
@@ -37,6 +38,12 @@ DEFAULT_OUTPUTS: tuple[tuple[str, str], ...] = (
     *(("allocator", p.name) for p in THRUSTS),
     *(("plant", name) for name in STATE_NAMES),
 )
+#: ... and, when the optional components of the loop are in (DESIGN 10), the wind and the realized thrusts.
+OPTIONAL_OUTPUTS: tuple[tuple[str, str], ...] = (
+    ("wind", "w_x"),
+    ("wind", "w_z"),
+    *(("motors", p.name) for p in THRUSTS),
+)
 
 
 class ContainerError(TailsitterError):
@@ -65,7 +72,8 @@ def assembly(
     comps = read_components(system, fmu_dir)
     connections = resolve_connections(system, comps)
     if outputs is None:
-        outputs = [(c, p) for c, p in DEFAULT_OUTPUTS if c in comps and p in comps[c].variables]
+        wanted = DEFAULT_OUTPUTS + OPTIONAL_OUTPUTS
+        outputs = [(c, p) for c, p in wanted if c in comps and p in comps[c].variables]
     for c, p in outputs:
         if c not in comps or p not in comps[c].variables or comps[c].variables[p].causality != "output":
             raise ContainerError(f"{c}.{p} is not an output of the system")
