@@ -163,7 +163,7 @@ def test_in_the_loop_each_component_acts_where_it_is_declared() -> None:
     p = PlantParameters.table1()
     for k in range(1, n, 20):
         state = np.array([r[f"plant.{c}"][k] for c in STATE])
-        a = aero(state, p, float(r["wind.w_x"][k - 1]), float(r["wind.w_z"][k - 1]))
+        a = aero(state, p, (float(r["wind.w_x"][k - 1]), float(r["wind.w_z"][k - 1])))
         assert (r["plant.D"][k], r["plant.alpha"][k]) == (a.D, a.alpha)
     assert np.std(r["wind.w_z"]) > 0.05
 

@@ -47,6 +47,9 @@ from ..common.integrate import FloatDerivative, rk4
 #: Indices into the state vector.
 X, Z, VX, VZ, THETA, Q = range(6)
 STATE_NAMES = ("x", "z", "vx", "vz", "theta", "q")
+#: A wind ``(w_x, w_z)`` [m/s], inertial, Z down; still air by default.
+Wind = tuple[float, float]
+NO_WIND: Wind = (0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -126,12 +129,12 @@ def airspeed(vx: float, vz: float, w_x: float, w_z: float) -> tuple[float, float
     return vx - w_x, vz - w_z
 
 
-def aero(state: np.ndarray, p: PlantParameters, w_x: float = 0.0, w_z: float = 0.0) -> Aero:
-    """Angle of attack, flight-path angle, lift, drag and aerodynamic moment at ``state`` in the wind ``w``.
+def aero(state: np.ndarray, p: PlantParameters, wind: Wind = NO_WIND) -> Aero:
+    """Angle of attack, flight-path angle, lift, drag and aerodynamic moment at ``state`` in ``wind = (w_x, w_z)``.
 
     ``L``, ``D`` and ``M_a`` as defined after (45) and (47), with (51)-(53), of the airspeed (:func:`airspeed`).
     """
-    vx, vz = airspeed(float(state[VX]), float(state[VZ]), w_x, w_z)
+    vx, vz = airspeed(float(state[VX]), float(state[VZ]), *wind)
     alpha = angle_of_attack(vx, vz)
     qbar_s = 0.5 * p.rho * (vx * vx + vz * vz) * p.S
     return Aero(
@@ -150,18 +153,10 @@ def thrust_forces(theta: float, T_upper: float, T_lower: float, l: float) -> tup
 
 
 def _rhs(
-    vx: float,
-    vz: float,
-    theta: float,
-    q: float,
-    thrust: float,
-    m_y: float,
-    p: PlantParameters,
-    w_x: float = 0.0,
-    w_z: float = 0.0,
+    vx: float, vz: float, theta: float, q: float, thrust: float, m_y: float, p: PlantParameters, wind: Wind = NO_WIND
 ) -> tuple[float, float, float, float, float, float]:
     """(42), (43), (46) on floats: ``(xdot, zdot, xdd, zdd, q, thetadd)`` for the thrust sum and moment."""
-    return _rhs_forces(vx, vz, theta, q, thrust * math.cos(theta), thrust * math.sin(theta), m_y, p, w_x, w_z)
+    return _rhs_forces(vx, vz, theta, q, thrust * math.cos(theta), thrust * math.sin(theta), m_y, p, wind)
 
 
 def _rhs_forces(
@@ -173,11 +168,10 @@ def _rhs_forces(
     f_z: float,
     m_y: float,
     p: PlantParameters,
-    w_x: float = 0.0,
-    w_z: float = 0.0,
+    wind: Wind = NO_WIND,
 ) -> tuple[float, float, float, float, float, float]:
-    """(42), (43), (46) on floats for given propeller forces F_X, F_Z (F_Z > 0 up) and moment M_y, wind w."""
-    va_x, va_z = airspeed(vx, vz, w_x, w_z)  # DESIGN 10: the aerodynamics see the air, the kinematics the ground
+    """(42), (43), (46) on floats for given propeller forces F_X, F_Z (F_Z > 0 up) and moment M_y, in ``wind``."""
+    va_x, va_z = airspeed(vx, vz, *wind)  # DESIGN 10: the aerodynamics see the air, the kinematics the ground
     alpha = math.atan2(va_z + 0.0, va_x + 0.0)
     qbar_s = 0.5 * p.rho * (va_x * va_x + va_z * va_z) * p.S
     lift = qbar_s * (p.C_l0 + p.C_la * alpha)
@@ -192,11 +186,11 @@ def _rhs_forces(
 
 
 def derivatives(
-    state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters, w_x: float = 0.0, w_z: float = 0.0
+    state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters, wind: Wind = NO_WIND
 ) -> np.ndarray:
-    """Time derivative ``[xdot, zdot, xdd, zdd, q, thetadd]`` of the state in the wind ``w``: (42), (43), (46)."""
+    """Time derivative ``[xdot, zdot, xdd, zdd, q, thetadd]`` of the state in ``wind``: (42), (43), (46)."""
     _, _, vx, vz, theta, q = (float(v) for v in state)
-    return np.array(_rhs(vx, vz, theta, q, T_upper + T_lower, p.l * (T_lower - T_upper), p, w_x, w_z))
+    return np.array(_rhs(vx, vz, theta, q, T_upper + T_lower, p.l * (T_lower - T_upper), p, wind))
 
 
 def step(
@@ -206,8 +200,7 @@ def step(
     p: PlantParameters,
     h: float,
     h_max: float = 1e-3,
-    w_x: float = 0.0,
-    w_z: float = 0.0,
+    wind: Wind = NO_WIND,
 ) -> np.ndarray:
     """Advance ``state`` by ``h`` seconds with the thrusts and the wind held (zero-order hold), by RK4.
 
@@ -221,10 +214,10 @@ def step(
     t_u = float(T_upper)
     t_l = float(T_lower)
     thrust, m_y = t_u + t_l, p.l * (t_l - t_u)
-    w_x, w_z = float(w_x), float(w_z)
+    w = (float(wind[0]), float(wind[1]))
 
     def floats(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
-        return _rhs(vx, vz, theta, q, thrust, m_y, p, w_x, w_z)
+        return _rhs(vx, vz, theta, q, thrust, m_y, p, w)
 
     return rk4(FloatDerivative(floats), 0.0, np.asarray(state, dtype=float), h, h_max)
 
@@ -237,8 +230,7 @@ def step_forces(
     p: PlantParameters,
     h: float,
     h_max: float = 1e-3,
-    w_x: float = 0.0,
-    w_z: float = 0.0,
+    wind: Wind = NO_WIND,
 ) -> np.ndarray:
     """Advance ``state`` by ``h`` with the forces F_X, F_Z, the moment M_y and the wind held (RK4, as :func:`step`).
 
@@ -246,9 +238,9 @@ def step_forces(
     propellers' (44), (45), (47) replaced by commanded forces, i.e. no thrust realization. Not a vehicle.
     """
     f_x, f_z, m_y = float(F_X), float(F_Z), float(M_y)
-    w_x, w_z = float(w_x), float(w_z)
+    w = (float(wind[0]), float(wind[1]))
 
     def floats(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
-        return _rhs_forces(vx, vz, theta, q, f_x, f_z, m_y, p, w_x, w_z)
+        return _rhs_forces(vx, vz, theta, q, f_x, f_z, m_y, p, w)
 
     return rk4(FloatDerivative(floats), 0.0, np.asarray(state, dtype=float), h, h_max)

@@ -29,7 +29,7 @@ class QuadBiplane(PortSlave):
         v, s = self.values, self.state
         for i, name in enumerate(STATE_NAMES):
             v[name] = float(s[i])
-        a = aero(s, self.params, *self.wind)
+        a = aero(s, self.params, self.wind)
         v["alpha"], v["gamma"], v["L"], v["D"], v["M_a"] = a
 
     def advance(self, t: float, h: float) -> None:
@@ -37,6 +37,6 @@ class QuadBiplane(PortSlave):
         self.wind = w = (float(v["w_x"]), float(v["w_z"]))  # type: ignore[arg-type]
         if self.direct:  # diagnostic: commanded forces applied as given (see the actuation parameter)
             forces = (float(v["F_X"]), float(v["F_Z"]), float(v["M_y"]))  # type: ignore[arg-type]
-            self.state = step_forces(self.state, *forces, self.params, h, self.h_max, *w)
+            self.state = step_forces(self.state, *forces, self.params, h, self.h_max, w)
             return
-        self.state = step(self.state, float(v["T_upper"]), float(v["T_lower"]), self.params, h, self.h_max, *w)  # type: ignore[arg-type]
+        self.state = step(self.state, float(v["T_upper"]), float(v["T_lower"]), self.params, h, self.h_max, w)  # type: ignore[arg-type]
