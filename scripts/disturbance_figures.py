@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -113,18 +114,48 @@ def motors(series: Path, out: Path, cases: Sequence[str], t_max: Mapping[str, fl
     return _save(fig, out / "motors.png")
 
 
+def mechanism(series: Path, out: Path, cases: Sequence[str], theta_max: float) -> Path:
+    """MRAC-PP after the deceleration: pitch, pitch error against the allocator's theta_max, thrust, gains."""
+    fig = Figure(figsize=(10, 10))
+    axes = [fig.add_subplot(4, 1, k + 1) for k in range(4)]
+    for i, case in enumerate(cases):
+        s = _load(series, "mrac-pp", case)
+        if s is None or "controller.theta_cmd" not in s:
+            continue
+        t, color = s["time"], f"C{i}"
+        axes[0].plot(t, s["plant.theta"], color=color, lw=0.8, label=f"{case}: theta")
+        axes[0].plot(t, s["controller.theta_cmd"], ":", color=color, lw=0.8, label=f"{case}: theta_cmd")
+        axes[1].plot(t, s["controller.theta_cmd"] - s["plant.theta"], color=color, lw=0.7, label=case)
+        axes[2].plot(t, s["allocator.T_upper"] + s["allocator.T_lower"], color=color, lw=0.6, label=case)
+        axes[3].plot(t, s["controller.K_norm"], color=color, lw=0.8, label=case)
+    for sign in (1.0, -1.0):
+        axes[1].axhline(sign * theta_max, color="k", ls="--", lw=0.8)
+    labels = ("theta [rad]", "theta_cmd - theta [rad]", "T_upper + T_lower [N]", "|K| (all gains)")
+    for ax, label, lim in zip(axes, labels, ((0.0, 3.5), (-2.0, 2.0), (0.0, 40.0), (0.0, 60.0)), strict=True):
+        ax.set_xlim(20.0, 36.0)
+        ax.set_ylim(*lim)
+        ax.set_ylabel(label)
+        ax.legend(fontsize=7, ncol=3)
+    axes[1].set_title("dashed: theta_max = 35 deg, beyond which (63), (64) cases 4/5 cut the thrust to |M_y| / l")
+    axes[3].set_xlabel("t [s]")
+    fig.suptitle("MRAC-PP at x = 110 m after the deceleration (seed 0)")
+    return _save(fig, out / "mechanism.png")
+
+
 def write_figures(series: Path, out: Path, presets: Mapping[str, Mapping[str, object]]) -> list[Path]:
     """Every figure of the page into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     wind_cases = ("nominal", "dryden-light", "dryden-moderate", "gust-down-3", "gust-down-6", "gust-up-3")
     wind_cases += ("gust-head-3",)
-    other = ("nominal", "sensors-rtk", "sensors-0.2m", "sensors-1m", "motors-tw2", "motors-tight", "combined")
-    t_max = {"motors-tw2": float(presets["motors"]["T_max"]), "motors-tight": 12.5}  # type: ignore[arg-type]
+    other = ("nominal", "sensors-rtk", "sensors-0.2m", "sensors-1m", "motors-tw2", "motors-11N", "motors-10.5N")
+    other += ("combined",)
+    t_max = {"motors-tw2": float(presets["motors"]["T_max"]), "motors-11N": 11.0, "motors-10.5N": 10.5}  # type: ignore[arg-type]
     return [
         bound_ratio(series, out, (("wind, gusts, turbulence", wind_cases), ("sensors, motors, combined", other))),
         wind(series, out, ("dryden-light", "dryden-moderate", "gust-down-3", "gust-head-3")),
         flight(series, out, "dryden-moderate", "moderate"),
         flight(series, out, "gust-down-6", "gust", (8.0, 22.0)),
         flight(series, out, "sensors-0.2m", "sensors"),
-        motors(series, out, ("motors-tw2", "motors-tight"), t_max),
+        motors(series, out, ("motors-tw2", "motors-11N", "motors-10.5N"), t_max),
+        mechanism(series, out, ("nominal", "dryden-moderate", "sensors-0.2m"), math.radians(35.0)),
     ]

@@ -8,7 +8,8 @@ Three controllers fly the reproduction preset of Sec V.A (reference (65) read as
 (Thm III.1), classical MRAC (Thm II.1) and the PD controller (fmus/pdcontroller, same reference). Each case
 adds optional components of the loop (cosim/loop/disturbances.py) with the values of :data:`CASES`; the
 random ones (turbulence, sensor noise) run with seeds 0 .. seeds-1. One JSON row per run is written to
-``<out>/rows`` as it finishes (a rerun skips the rows it has), the time series of seed 0 to ``<out>/series``;
+``<out>/rows`` as it finishes (a rerun skips the rows it has), the time series of seed 0 and of every run that
+stopped to ``<out>/series``;
 then ``<out>/summary.md`` (the tables of the page) and the figures.
 
 Metrics of a run (the error e in R^6 is the controller's, x_p - x_ref in the order theta, q, x, z, vx, vz):
@@ -19,6 +20,8 @@ Metrics of a run (the error e in R^6 is the controller's, x_p - x_ref in the ord
 - ``L2``, ``Linf``: of e (the controller's), as ``cosim.paper.metrics``; ``L2_true``, ``Linf_true`` of the true e;
 - ``pos_L2``, ``pos_Linf``: of the true position error to the user's trajectory, (x - x_user, z - z_user) [m]:
   the one error all three controllers share;
+- ``pitch_err``: max of |theta_cmd - theta| [rad] (true theta); ``t_cut``: the first time it exceeds the
+  allocator's theta_max (35 deg), beyond which cases 4/5 of (63), (64) cut the thrust to |M_y| / l;
 - ``min_alt``: lowest altitude -z after take-off [m]; ``peak_cmd``: largest commanded total thrust
   T_upper + T_lower of the allocator [N]; ``peak_real``: the same realized by the motors (if in the loop);
   ``sat``: fraction of the steps in which a pair's command exceeds the motors' T_max.
@@ -46,6 +49,7 @@ from cosim import runner  # noqa: E402
 from cosim.core.results import Results  # noqa: E402
 from cosim.loop.disturbances import PRESETS, Disturbances  # noqa: E402
 from cosim.paper.metrics import STATE_ERROR_COLUMNS, compute_metrics, l2_norm  # noqa: E402
+from fmus.allocator.ports import PORTS as ALLOCATOR_PORTS  # noqa: E402
 from fmus.controller.parameters import M_PAPER  # noqa: E402
 
 CONTROLLERS = ("mrac-pp", "mrac", "pd")
@@ -62,14 +66,20 @@ CASES: dict[str, tuple[Disturbances, dict[str, object], tuple[str, ...]]] = {
     "sensors-0.2m": (Disturbances(sensors=True), {"sensors.noise_x": 0.2, "sensors.noise_z": 0.2}, ("sensors",)),
     "sensors-1m": (Disturbances(sensors=True), {"sensors.noise_x": 1.0, "sensors.noise_z": 1.0}, ("sensors",)),
     "motors-tw2": (Disturbances(motors=True), {}, ()),
-    "motors-tight": (Disturbances(motors=True), {"motors.T_max": 12.5}, ()),
+    "motors-12.5N": (Disturbances(motors=True), {"motors.T_max": 12.5}, ()),
+    "motors-11N": (Disturbances(motors=True), {"motors.T_max": 11.0}, ()),
+    "motors-10.5N": (Disturbances(motors=True), {"motors.T_max": 10.5}, ()),
     "combined": (Disturbances("dryden", True, True), {"wind.W20": 15.43}, ("wind", "sensors")),
 }
 ORDER = ("theta", "q", "x", "z", "vx", "vz")  # of e, as STATE_ERROR_COLUMNS
+THETA_MAX = next(p.start for p in ALLOCATOR_PORTS if p.name == "theta_max")  # 35 deg (Table 1)
 SERIES = (
     "plant.x",
     "plant.z",
     "plant.theta",
+    "plant.q",
+    "controller.theta_cmd",
+    "controller.K_norm",
     "reference.x_user",
     "reference.z_user",
     "controller.eMe",
@@ -128,6 +138,12 @@ def metrics(run: runner.Run, r: Results) -> dict:
         eme = np.einsum("ki,ij,kj->k", e, M_PAPER, e)
         ok = np.isfinite(eme)
         row["ratio_true"] = float(np.max(eme[ok] / r["controller.eMe_bound"][ok])) if ok.any() else None
+    if "controller.theta_cmd" in r:  # the pitch error the allocator's cases 4/5 of (63), (64) cut the thrust at
+        e_theta = np.abs(r["controller.theta_cmd"] - r["plant.theta"])
+        row["pitch_err"] = float(np.nanmax(e_theta))
+        theta_max = float(run.system.parameters.get("allocator", {}).get("theta_max", THETA_MAX))
+        cut = np.flatnonzero(e_theta > theta_max)
+        row["t_cut"] = float(t[cut[0]]) if cut.size else None
     pos = np.column_stack([r["plant.x"] - r["reference.x_user"], r["plant.z"] - r["reference.z_user"]])
     row["pos_L2"], row["pos_Linf"] = _norms(t, pos)
     cmd = r["allocator.T_upper"] + r["allocator.T_lower"]
@@ -141,15 +157,16 @@ def metrics(run: runner.Run, r: Results) -> dict:
 
 
 def task(controller: str, case: str, seed: int, stop_time: float | None, series_dir: str) -> dict:
-    """Run one (controller, case, seed): its row, and its time series for seed 0."""
+    """Run one (controller, case, seed): its row, and its time series for seed 0 and for a run that stopped."""
     run = prepare(controller, case, seed, stop_time)
     start = time.perf_counter()
     r = runner.simulate(run, Path("dist"), engine="inprocess")
     row = {"controller": controller, "case": case, "seed": seed, "wall_s": time.perf_counter() - start}
     row.update(metrics(run, r))
-    if seed == 0:
+    if seed == 0 or not r.completed:
         cols = {c.replace(".", "__"): np.asarray(r[c]) for c in SERIES if c in r}
-        np.savez_compressed(Path(series_dir) / f"{controller}_{case}.npz", time=np.asarray(r.time), **cols)
+        name = f"{controller}_{case}" + ("" if seed == 0 else f"_{seed}")
+        np.savez_compressed(Path(series_dir) / f"{name}.npz", time=np.asarray(r.time), **cols)
     return row
 
 
@@ -189,8 +206,11 @@ def _fmt(v: object, digits: int = 3) -> str:
 
 
 def _cell(rows: list[dict], key: str) -> str:
-    """One value, or median [min, max] over the seeds (of the runs that have it)."""
+    """One value, or median [min, max] over the seeds (of the runs that have it); t_cut: each time."""
     values = [r[key] for r in rows if r.get(key) is not None]
+    if key == "t_cut" and values:
+        times = ", ".join(_fmt(v) for v in values)
+        return times if len(rows) == 1 else f"{len(values)}/{len(rows)}: {times}"
     if not values:
         return "-"
     if len(rows) == 1:
@@ -206,23 +226,80 @@ def _ends(rows: list[dict]) -> str:
     return f"{done}/{len(rows)} (stopped at {stops} s)" if len(rows) > 1 else f"no: {stops} s"
 
 
-KEYS = ("ratio", "ratio_true", "L2", "Linf", "pos_L2", "pos_Linf", "min_alt", "peak_cmd", "peak_real", "sat")
+#: The two tables of each controller: the bound and the thrust cut; the errors, altitude and thrust.
+TABLES = (
+    ("bound", ("ratio", "ratio_true", "pitch_err", "t_cut")),
+    ("performance", ("L2", "L2_true", "Linf", "Linf_true", "pos_L2", "pos_Linf", "min_alt", "peak_cmd", "peak_real")),
+)
 
 
 def summary(rows: list[dict]) -> str:
     lines = ["Median [min, max] over the seeds where a case has several; `-`: not defined for that controller.", ""]
     for controller in CONTROLLERS:
-        lines += [f"### {controller}", "", "| case | runs | completed | " + " | ".join(KEYS) + " |"]
-        lines.append("|" + "---|" * (3 + len(KEYS)))
-        for case in CASES:
-            sel = [r for r in rows if r["controller"] == controller and r["case"] == case]
-            if sel:
-                cells = [_cell(sel, k) for k in KEYS]
-                lines.append(f"| {case} | {len(sel)} | {_ends(sel)} | " + " | ".join(cells) + " |")
-        lines.append("")
+        for title, keys in TABLES:
+            keys = (*keys, "sat") if title == "performance" else keys
+            lines += [f"### {controller}: {title}", "", "| case | runs | completed | " + " | ".join(keys) + " |"]
+            lines.append("|" + "---|" * (3 + len(keys)))
+            for case in CASES:
+                sel = [r for r in rows if r["controller"] == controller and r["case"] == case]
+                if sel:
+                    cells = [_cell(sel, k) for k in keys]
+                    lines.append(f"| {case} | {len(sel)} | {_ends(sel)} | " + " | ".join(cells) + " |")
+            lines.append("")
+    lines += changes(rows)
     reasons = sorted({(r["controller"], r["case"], r["stop_reason"]) for r in rows if not r["completed"]})
     lines += ["Stop reasons:", ""] + [f"- {c} {k}: {s}" for c, k, s in reasons]
     return "\n".join(lines) + "\n"
+
+
+def failures(rows: list[dict], series: Path) -> list[str]:
+    """How each MRAC-PP run that stopped ended: thrust cut, then bound (from its saved time series)."""
+    lines = ["### How the MRAC-PP runs that stopped ended", ""]
+    lines += [
+        "| case | seed | first thrust cut t_cut [s] | max e^T M e / bound before it | stop [s] | stop - t_cut [s] |"
+    ]
+    lines.append("|---|---|---|---|---|---|")
+    for r in rows:
+        if r["controller"] != "mrac-pp" or r["completed"]:
+            continue
+        name = f"mrac-pp_{r['case']}" + ("" if r["seed"] == 0 else f"_{r['seed']}")
+        with np.load(series / f"{name}.npz") as data:
+            ratio = data["controller__eMe"] / data["controller__eMe_bound"]
+            t = data["time"]
+        cut = r.get("t_cut")
+        before = float(np.max(ratio[t < cut])) if cut is not None else None
+        gap = r["final_time"] - cut if cut is not None else None
+        cells = (r["case"], r["seed"], _fmt(cut), _fmt(before, 2), _fmt(r["final_time"]), _fmt(gap, 2))
+        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+    return [*lines, ""]
+
+
+CHANGED = ("L2", "Linf", "pos_L2", "pos_Linf", "peak_cmd")
+
+
+def changes(rows: list[dict]) -> list[str]:
+    """Median change from the nominal run, over the runs of a case that completed (a stopped run's norms cover
+    a shorter flight): percent for the norms and the peak thrust, millimetres for the lowest altitude."""
+    lines = ["### Change from the nominal flight (completed runs only)", ""]
+    lines += ["| controller | case | completed | " + " | ".join(f"{k} %" for k in CHANGED) + " | min_alt mm |"]
+    lines.append("|" + "---|" * (4 + len(CHANGED)))
+    for controller in CONTROLLERS:
+        nominal = next((r for r in rows if r["controller"] == controller and r["case"] == "nominal"), None)
+        if nominal is None or not nominal["completed"]:
+            continue
+        for case in CASES:
+            done = [r for r in rows if r["controller"] == controller and r["case"] == case and r["completed"]]
+            if case == "nominal" or not done:
+                continue
+            cells = []
+            for key in CHANGED:
+                values = [100.0 * (r[key] / nominal[key] - 1.0) for r in done if r.get(key) is not None]
+                cells.append(f"{np.median(values):+.0f}" if values and nominal.get(key) else "-")
+            alt = [1000.0 * (r["min_alt"] - nominal["min_alt"]) for r in done if r.get("min_alt") is not None]
+            cells.append(f"{np.median(alt):+.1f}" if alt else "-")
+            total = sum(1 for r in rows if r["controller"] == controller and r["case"] == case)
+            lines.append(f"| {controller} | {case} | {len(done)}/{total} | " + " | ".join(cells) + " |")
+    return [*lines, ""]
 
 
 def main() -> int:
@@ -237,7 +314,7 @@ def main() -> int:
     out = Path(args.out)
     rows = run_all(out, args.seeds, args.jobs, args.stop_time)
     (out / "rows.json").write_text(json.dumps(rows, indent=1))
-    text = summary(rows)
+    text = summary(rows) + "\n".join(failures(rows, out / "series"))
     (out / "summary.md").write_text(text)
     print(text)
     if args.no_figures:
