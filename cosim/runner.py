@@ -108,13 +108,13 @@ def prepare(
         stop = DEFAULT_OPEN_LOOP_STOP if stop_time is None else stop_time
         h = DEFAULT_OPEN_LOOP_STEP if step is None else step
         run = Run(sys_.name, sys_, stop, h, disturbances=disturbances)
-    if disturbances.components:
-        run.label += f" + {disturbances.label()}"
     if controller is not None:
         run.system = replace_controller(run.system, controller)
         if run.scenario is not None:
             run.law = None  # the scenario's law was the MRAC controller's
             run.label = f"{run.scenario.name} with {controller} ({run.preset})"
+    if disturbances.components:
+        run.label += f" + {disturbances.label()}"
     run.system = run.system.with_parameters(sets)
     return run
 
