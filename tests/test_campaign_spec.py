@@ -95,6 +95,19 @@ def test_shipped_examples_parse_and_validate() -> None:
             "campaign.toml: parameters.\"plant.C_la\".high: must be a finite number, not '1.5'",
         ),
         ({"sets": {"plant.C_la": 0.1}}, 'campaign.toml: parameters."plant.C_la": is also fixed in [sets]: keep one'),
+        (
+            {"campaign/disturbances": {"wind": "storm"}},
+            "campaign.toml: campaign.disturbances.wind: 'storm' is not one of steady, gust, dryden",
+        ),
+        (
+            {"campaign/disturbances": {"gps": True}},
+            "campaign.toml: campaign.disturbances.gps: unknown key (known: wind,",
+        ),
+        (
+            {"campaign/disturbances": {"motors": 1}},
+            "campaign.toml: campaign.disturbances.motors: must be true or false",
+        ),
+        ({"campaign/disturbances": "dryden"}, "campaign.toml: campaign.disturbances: must be a table, not str"),
     ],
 )
 def test_structural_errors_name_the_key(changes: dict, message: str) -> None:
@@ -232,3 +245,41 @@ def test_inverse_cdfs_give_the_named_distribution(dist: Distribution, reference:
     assert lo <= min(x) and max(x) <= hi
     relative = dataclasses.replace(dist, scale="relative")
     assert math.isclose(relative.value(0.5, 4.0), 4.0 * float(reference.median()), rel_tol=1e-9)  # x nominal
+
+
+def test_turbulence_study_is_the_va_study_plus_the_wind(tmp_path: Path) -> None:
+    """campaign-va-turbulence.toml takes campaign-va.toml as its base: the same vehicle samples, the Wind FMU
+    in every run's loop, and a turbulence record of its own per sample."""
+    va = build_tasks(load_spec(ROOT / "examples" / "campaign-va.toml"))
+    turb = build_tasks(load_spec(ROOT / "examples" / "campaign-va-turbulence.toml"))
+    assert len(turb) == len(va)
+    for a, b in zip(va, turb, strict=True):
+        assert b.values[:-1] == a.values and b.values[-1][0] == "wind.seed"
+        assert a.disturbances == () and b.disturbances == (("wind", "dryden"),)
+    seeds = {dict(t.values)["wind.seed"] for t in turb if t.sample_id >= 0}
+    assert len(seeds) == 256
+    a_base = tmp_path / "a.toml"
+    a_base.write_text('[campaign]\nbase = "b.toml"\n')
+    (tmp_path / "b.toml").write_text('[campaign]\nbase = "a.toml"\n')
+    with pytest.raises(SpecError, match="includes itself"):
+        load_spec(a_base)
+
+
+def test_a_campaign_with_wind_flies_in_the_wind() -> None:
+    """The wind of a spec's ``disturbances`` reaches the plant: the same sample in still air and in a steady head
+    wind of 2 m/s (the --wind steady preset) differ, and the still-air task is the campaign without the key."""
+    from cosim.campaign.tasks import run_task
+
+    still = parse_spec(spec_with(**{"campaign/laws": ["PDController"], "campaign/samples": 1}))
+    windy = parse_spec(
+        spec_with(
+            **{"campaign/laws": ["PDController"], "campaign/samples": 1, "campaign/disturbances": {"wind": "steady"}}
+        )
+    )
+    assert still.digest() != windy.digest()
+    a, b = build_tasks(still)[1], build_tasks(windy)[1]
+    assert a.values == b.values
+    ra, rb = run_task(a), run_task(b)
+    xa, xb = ra.trajectory["vx"], rb.trajectory["vx"]
+    assert ra.row["completed"] and rb.row["completed"]
+    assert np.max(np.abs(xa - xb)) > 1e-3  # a 2 m/s wind changes the airspeed by 2 m/s: the flight moves

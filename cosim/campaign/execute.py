@@ -60,6 +60,7 @@ def build_tasks(spec: CampaignSpec, engine: str = "inprocess") -> list[Task]:
         "step": spec.step,
         "engine": engine,
         "points": spec.trajectory_points,
+        "disturbances": tuple(spec.disturbances.items()),
     }
     tasks = []
     if spec.nominal:
@@ -81,7 +82,9 @@ def fmu_bytes(tasks: list[Task], fmu_dir: Path) -> dict[str, bytes]:
     names: set[str] = set()
     for law in sorted({t.law for t in tasks}):
         t = next(t for t in tasks if t.law == law)
-        names |= set(prepare_run(t.scenario, t.preset, law, {}, t.stop_time, t.step).system.components.values())
+        names |= set(
+            prepare_run(t.scenario, t.preset, law, {}, t.stop_time, t.step, t.disturbances).system.components.values()
+        )
     known = {f"{s.model_identifier}.fmu": s.model_identifier for s in CATALOG}
     missing = [known[n] for n in sorted(names) if n in known and not (fmu_dir / n).exists()]
     if missing:

@@ -13,13 +13,21 @@ from ..core.errors import FmuError, TailsitterError
 from ..core.grid import TimeGrid
 from ..core.results import Results
 from ..core.system import System, fmu_filename, split_name
+from ..loop.disturbances import COMPONENTS as DISTURBANCE_COMPONENTS
+from ..loop.disturbances import WIND_MODES, Disturbances
 from ..loop.systems import closed_loop
 from ..paper.metrics import l2_norm
 from ..paper.plotting import DEG, new_figure, save
 from ..paper.scenario import PRESETS
 
+#: The keys of a campaign's ``disturbances`` table (the optional components' names).
+DISTURBANCE_KEYS = tuple(DISTURBANCE_COMPONENTS)
+
 __all__ = [
     "DEG",
+    "DISTURBANCE_KEYS",
+    "Disturbances",
+    "WIND_MODES",
     "PRESETS",
     "FmuError",
     "Results",

@@ -13,6 +13,8 @@ Layout (README, section Campaigns, has a complete example)::
     step = 0.005                            # optional
     nominal = true                          # also run the nominal vehicle once per law (default true)
     trajectory_points = 200                 # points of the downsampled trajectory kept per run
+    disturbances = { wind = "dryden" }      # optional: components of DESIGN 10 (as --wind/--sensors/--motors)
+    base = "campaign-va.toml"               # optional: start from this spec (its folder), then apply this file
 
     [sets]                                  # optional: fixed values for every run, as --set
     "plant.h_max" = 0.001
@@ -38,7 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from .distributions import KINDS, SCALES, Distribution
-from .kernel import TailsitterError
+from .kernel import DISTURBANCE_KEYS, WIND_MODES, Disturbances, TailsitterError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -65,6 +67,8 @@ _CAMPAIGN_KEYS = (
     "step",
     "nominal",
     "trajectory_points",
+    "disturbances",
+    "base",
 )
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 
@@ -97,6 +101,8 @@ class CampaignSpec:
     nominal: bool = True
     trajectory_points: int = 200
     sets: dict[str, str] = field(default_factory=dict)
+    #: The optional components of the loop, as a system file's ``"disturbances"`` (empty: none).
+    disturbances: dict[str, str | bool] = field(default_factory=dict)
     #: Where the spec was read from (error messages); not part of :meth:`digest`.
     source: str = "campaign.toml"
 
@@ -190,6 +196,18 @@ def _set_value(r: _Reader, value: Any, path: tuple[str | int, ...]) -> str:
     return r.string(value, path)
 
 
+def _disturbances(r: _Reader, value: Any, path: tuple[str | int, ...]) -> dict[str, str | bool]:
+    """``{wind = "dryden", sensors = true, motors = true}``: which optional components the loop has."""
+    table = r.table(value, path)
+    r.known(table, path, DISTURBANCE_KEYS)
+    if "wind" in table:
+        r.string(table["wind"], (*path, "wind"), WIND_MODES)
+    for key in ("sensors", "motors"):
+        if key in table and not isinstance(table[key], bool):
+            raise r.error((*path, key), f"must be true or false, not {table[key]!r}")
+    return Disturbances.from_json(table, r.source).to_json()
+
+
 def parse_spec(data: dict[str, Any], source: str = "campaign.toml") -> CampaignSpec:
     """A :class:`CampaignSpec` from parsed TOML; :class:`SpecError` names the first wrong key."""
     r = _Reader(source)
@@ -220,6 +238,8 @@ def parse_spec(data: dict[str, Any], source: str = "campaign.toml") -> CampaignS
         spec_kw["nominal"] = c["nominal"]
     if "trajectory_points" in c:
         spec_kw["trajectory_points"] = r.integer(c["trajectory_points"], (*p, "trajectory_points"), 2)
+    if "disturbances" in c:
+        spec_kw["disturbances"] = _disturbances(r, c["disturbances"], (*p, "disturbances"))
     sets = r.table(data.get("sets", {}), ("sets",))
     spec_kw["sets"] = {k: _set_value(r, v, ("sets", k)) for k, v in sets.items()}
     params_raw = r.table(data.get("parameters", {}), ("parameters",))
@@ -242,9 +262,9 @@ def parse_spec(data: dict[str, Any], source: str = "campaign.toml") -> CampaignS
     )
 
 
-def load_spec(path: Path) -> CampaignSpec:
-    """Read and check a spec file (structure and numbers; names are checked by :mod:`.validate`)."""
-    path = Path(path)
+def _read_toml(path: Path, chain: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """The TOML of ``path`` with its ``campaign.base`` spec underneath: this file's tables update the base's,
+    key by key (``[campaign]``, ``[sets]``, each ``[parameters."..."]`` replaced whole)."""
     try:
         text = path.read_text()
     except OSError as exc:
@@ -253,4 +273,25 @@ def load_spec(path: Path) -> CampaignSpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{path}: not valid TOML: {exc}") from None
-    return parse_spec(data, str(path))
+    campaign = data.get("campaign")
+    if not isinstance(campaign, dict) or "base" not in campaign:
+        return data
+    base = campaign.pop("base")
+    if not isinstance(base, str):
+        raise SpecError(f"{path}: campaign.base: must be a file name, not {base!r}")
+    base_path = (path.parent / base).resolve()
+    if base_path in chain or base_path == path.resolve():
+        raise SpecError(f"{path}: campaign.base: {base!r} includes itself")
+    merged = _read_toml(base_path, (*chain, path.resolve()))
+    for table, values in data.items():
+        if isinstance(values, dict) and isinstance(merged.get(table), dict):
+            merged[table] = {**merged[table], **values}
+        else:
+            merged[table] = values
+    return merged
+
+
+def load_spec(path: Path) -> CampaignSpec:
+    """Read and check a spec file (structure and numbers; names are checked by :mod:`.validate`)."""
+    path = Path(path)
+    return parse_spec(_read_toml(path), str(path))

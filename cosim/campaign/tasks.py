@@ -16,7 +16,18 @@ from pathlib import Path
 
 import numpy as np
 
-from .kernel import FmuError, Results, TailsitterError, TimeGrid, closed_loop, fmu_filename, l2_norm, runner, scenarios
+from .kernel import (
+    Disturbances,
+    FmuError,
+    Results,
+    TailsitterError,
+    TimeGrid,
+    closed_loop,
+    fmu_filename,
+    l2_norm,
+    runner,
+    scenarios,
+)
 
 #: Signals of the downsampled trajectory kept per run (and the names of their columns).
 TRAJECTORY = {
@@ -57,6 +68,8 @@ class Task:
         stop_time, step: Overrides of the scenario's (None: the scenario's).
         engine: ``"inprocess"`` or ``"fmu"``.
         points: Points of the downsampled trajectory.
+        disturbances: The optional components of the loop, ``(name, value)`` of a system file's
+            ``"disturbances"`` (empty: none).
     """
 
     sample_id: int
@@ -69,6 +82,7 @@ class Task:
     step: float | None = None
     engine: str = "inprocess"
     points: int = 200
+    disturbances: tuple[tuple[str, str | bool], ...] = ()
 
     @property
     def key(self) -> tuple[int, str]:
@@ -105,15 +119,24 @@ def prepare_run(
     sets: dict[str, str],
     stop_time: float | None,
     step: float | None,
+    disturbances: tuple[tuple[str, str | bool], ...] = (),
 ) -> runner.Run:
     """The run of one law (or controller FMU) of a scenario, with ``sets`` applied last."""
     sc = scenarios.get(scenario)
+    common = {
+        "scenario": scenario,
+        "preset": preset,
+        "sets": sets,
+        "stop_time": stop_time,
+        "step": step,
+        "disturbances": Disturbances.from_json(dict(disturbances), "campaign.disturbances"),
+    }
     if law in sc.laws:
-        return runner.prepare(scenario=scenario, law=law, preset=preset, sets=sets, stop_time=stop_time, step=step)
+        return runner.prepare(law=law, **common)
     if law not in controller_fmus():
         choices = ", ".join((*sc.laws, *controller_fmus()))
         raise TailsitterError(f"{law!r} is neither a law of {scenario} nor a controller FMU ({choices})")
-    return runner.prepare(scenario=scenario, preset=preset, controller=law, sets=sets, stop_time=stop_time, step=step)
+    return runner.prepare(controller=law, **common)
 
 
 def stop_category(results: Results) -> str:
@@ -179,7 +202,7 @@ def run_task(task: Task, fmus: dict[str, bytes] | None = None) -> TaskResult:
     """
     wall0 = time.perf_counter()
     sets = {**dict(task.sets), **{k: repr(v) if isinstance(v, float) else str(v) for k, v in task.values}}
-    run = prepare_run(task.scenario, task.preset, task.law, sets, task.stop_time, task.step)
+    run = prepare_run(task.scenario, task.preset, task.law, sets, task.stop_time, task.step, task.disturbances)
     row: dict[str, object] = {"sample_id": task.sample_id, "law": task.law, **dict(task.values)}
     if task.engine == "fmu" and not fmus:
         raise TailsitterError("engine 'fmu' needs the FMUs' bytes (run_task(task, fmus))")

@@ -79,7 +79,9 @@ def validate_spec(spec: CampaignSpec, ports_of: PortsOf = catalog_ports) -> dict
     systems: list[System] = []
     for i, law in enumerate(spec.laws):
         try:
-            run = prepare_run(spec.scenario, spec.preset, law, {}, spec.stop_time, spec.step)
+            run = prepare_run(
+                spec.scenario, spec.preset, law, {}, spec.stop_time, spec.step, tuple(spec.disturbances.items())
+            )
         except TailsitterError as exc:
             raise error(("campaign", "laws", i), str(exc)) from None
         systems.append(run.system)
