@@ -291,3 +291,20 @@ def test_an_fmu_without_outputs_section_depends_on_every_input(test_fmus: Path, 
     system = System({"b": str(dst), "a": str(src)}, [Connection("a", "y", "b", "u")], {})
     with Master(system, ".") as m:
         assert m.order == ["a", "b"]
+
+
+def test_a_diverging_plant_step_names_the_variables_that_drove_it() -> None:
+    """Classical MRAC under the reproduction preset diverges at 0.42 s (docs/state-tracking.md); the plant's
+    refusal says why, not only when: the thrust input of about 1e9 N that overflowed its step."""
+    from cosim import runner
+
+    run = runner.prepare(scenario="state-tracking", law="mrac", stop_time=1.0)
+    r = runner.simulate(run, Path("."), engine="inprocess")
+    assert r.stop.kind == "refused" and r.stop.component == "plant"
+    reason = r.stop_reason
+    assert "QuadBiplane: the step from t = 0.42 s failed: math domain error (at t_k: " in reason
+    named = reason.split("(at t_k: ")[1].rstrip(")").split(", ")
+    for item in named:  # each named value is one the plant held, in its unit, and beyond LARGE
+        name, value = item.split(" = ")
+        number, unit = value.split(" ")
+        assert abs(float(number)) > 1e6 and unit == "N" and name in ("T_upper", "T_lower")

@@ -39,6 +39,9 @@ from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .ports import INPUT, OUTPUT, PARAMETER, Port, Value
 
+#: Magnitude beyond which a failed step names an input or output as a suspect (:meth:`PortSlave._suspects`).
+LARGE = 1e6
+
 _KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAUSALITY = {
     INPUT: Fmi2Causality.input,
@@ -173,12 +176,29 @@ class PortSlave(Fmi2Slave):
             self.advance(current_time, step_size)
         except (ArithmeticError, ValueError) as exc:  # a diverging state (overflow, cos(inf)...)
             self.log(
-                f"{type(self).__name__}: the step from t = {current_time:g} s failed: {exc}",
+                f"{type(self).__name__}: the step from t = {current_time:g} s failed: {exc}{self._suspects()}",
                 Fmi2Status.error,
             )
             return False
         self._dirty = True
         return True
+
+    def _suspects(self) -> str:
+        """``" (at t_k: theta = 3.2e+154 rad, T_upper = 1e+21 N)"``: the Real inputs and outputs, as held at the
+        start of the failed step, that are not finite or beyond :data:`LARGE` in magnitude, largest first (at most
+        four), so that a failure deep in the maths names the variables that drove it; ``""`` if none."""
+        found = []
+        for port in self.PORTS:
+            if port.kind != "Real" or port.causality == PARAMETER:
+                continue
+            v = self.values.get(port.name)
+            if isinstance(v, float) and not (abs(v) <= LARGE):
+                found.append((-abs(v) if math.isfinite(v) else -math.inf, port))
+        if not found:
+            return ""
+        found.sort(key=lambda item: item[0])
+        named = ", ".join(f"{p.name} = {self.values[p.name]:.3g} {p.unit}".rstrip() for _, p in found[:4])
+        return f" (at t_k: {named})"
 
     def _refresh(self) -> None:
         if self._ensure_ready():
