@@ -12,7 +12,8 @@ Every check raises ``ValueError("<variable> = <value> ...: <what is required>")`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import solve_continuous_are
@@ -71,6 +72,26 @@ def riccati_residual(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
 
 
 @dataclass(frozen=True)
+class DesignModel:
+    """The linear model (1), (2) a design is built on: x_p' = A_p x_p + B_p u, y = C_p x_p + D_p u.
+
+    x_p is taken relative to ``x_trim``; ``theta_reference`` is the pitch command that drives (13) in those
+    coordinates, or None for the paper's architecture, where (13) is driven by theta_cmd of (58).
+    """
+
+    A_p: np.ndarray
+    B_p: np.ndarray
+    C_p: np.ndarray
+    D_p: np.ndarray
+    x_trim: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    theta_reference: float | None = None
+
+
+#: A~_transient from (A~, B~, K_LQR, A~_ref), for a design that derives it instead of reading the parameter.
+TransientRule = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
 class OutputTrackingDesign:
     """Every matrix of the output-tracking laws, with the measured residuals and eigenvalues."""
 
@@ -99,6 +120,8 @@ class OutputTrackingDesign:
     re_min_ref: float
     re_max_transient: float
     re_max_achieved: float
+    x_trim: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    theta_reference: float | None = None
 
     def report(self) -> dict[str, float]:
         """The measured numbers, for logs and results."""
@@ -125,8 +148,13 @@ def _constraint_matrix(p: OutputParams, A_ref: np.ndarray, check: bool) -> tuple
     return M, float(eig[-1] / eig[0]) if eig[0] > 0 else float("inf")
 
 
-def build_output_design(p: OutputParams, check: bool = True) -> OutputTrackingDesign:
+def build_output_design(
+    p: OutputParams, check: bool = True, model: DesignModel | None = None, transient: TransientRule | None = None
+) -> OutputTrackingDesign:
     """Assemble the design of ``p`` and (``check=True``) refuse it unless the hypotheses of its law hold.
+
+    ``model`` replaces the paper's (1), (2) (Sec IV.E, D_p parameter) and ``transient`` the A_tilde_transient
+    parameter (both None for the paper's design; see :mod:`.extended_design`).
 
     Thm II.2 ("mrac-output"): D_p != 0, R, Q_LQR, Q_y > 0, Gamma~ > 0, (11) with a stabilizing solution.
     Thm III.2 ("mrac-pp-output"), in addition: A~_transient Hurwitz, Q~_transient > 0, Gamma~_g > 0, M~
@@ -137,11 +165,12 @@ def build_output_design(p: OutputParams, check: bool = True) -> OutputTrackingDe
     c = p.common
     if check:
         p.validate()
-        if not np.any(p.D_p):
-            raise ValueError("D_p = 0: Thms II.2 and III.2 require D_p != 0 (the Riccati equation (11) needs it)")
-    A_p, B_p = plant_matrices(c.m, c.I_y)
-    C_p = output_matrix()
-    A_t, B_t, _, B_ref = augmented_matrices(A_p, B_p, C_p, p.D_p)
+    if model is None:
+        model = DesignModel(*plant_matrices(c.m, c.I_y), output_matrix(), p.D_p)
+    A_p, B_p, C_p, D_p = model.A_p, model.B_p, model.C_p, model.D_p
+    if check and not np.any(D_p):
+        raise ValueError("D_p = 0: Thms II.2 and III.2 require D_p != 0 (the Riccati equation (11) needs it)")
+    A_t, B_t, _, B_ref = augmented_matrices(A_p, B_p, C_p, D_p)
     Q, R = np.diag(p.Q_LQR), np.diag(p.R_LQR)
     try:
         P = riccati(A_t, B_t, Q, R)
@@ -149,12 +178,12 @@ def build_output_design(p: OutputParams, check: bool = True) -> OutputTrackingDe
         raise ValueError(f"Q_LQR, R_LQR, D_p: the Riccati equation (11) has no stabilizing solution ({exc})") from exc
     K_lqr = np.linalg.solve(R, B_t.T @ P)
     A_ref = A_t - B_t @ K_lqr
-    C_ref = np.hstack((np.zeros((3, 3)), C_p)) - p.D_p @ K_lqr
+    C_ref = np.hstack((np.zeros((3, 3)), C_p)) - D_p @ K_lqr
     if check:
         check_hurwitz("A~_ref", A_ref)
     Q_y = np.diag(p.Q_y)
     P_y = lyapunov(A_ref, Q_y)
-    A_tr = np.asarray(p.A_tilde_transient, float)
+    A_tr = np.asarray(p.A_tilde_transient, float) if transient is None else transient(A_t, B_t, K_lqr, A_ref)
     Q_tr = np.diag(p.Q_tilde_transient)
     pp = p.pp
     if check and pp:
@@ -194,4 +223,6 @@ def build_output_design(p: OutputParams, check: bool = True) -> OutputTrackingDe
         re_min_ref=min_real_eig(A_ref),
         re_max_transient=max_real_eig(A_tr),
         re_max_achieved=max_real_eig(A_ref + B_t @ K_e.T),
+        x_trim=np.asarray(model.x_trim, float),
+        theta_reference=model.theta_reference,
     )

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .extended_specs import ExtendedParams
 from .output_specs import OUTPUT_CHOICES, OUTPUT_SPECS
 from .parameters import ControllerParams, default_values
 from .specs import Value, check_positive_diagonal, matrix_of, vector_of
@@ -37,6 +38,8 @@ class OutputParams:
     output_y: str = "physical"
     M_tilde_source: str = "lmi"
     integral_start: str = "zero"
+    #: This project's extension of Sec V.B (:mod:`.extended_specs`); the defaults are the paper's design.
+    extended: ExtendedParams = ExtendedParams()
 
     @property
     def pp(self) -> bool:
@@ -67,6 +70,7 @@ class OutputParams:
             Gamma_tilde=vector_of(merged, "Gamma_tilde", 10),
             Gamma_tilde_g=vector_of(merged, "Gamma_tilde_g", 9),
             M_tilde=matrix_of(merged, "M_tilde", 9, 9),
+            extended=ExtendedParams.from_values(merged),
             **strings,
         )
 

@@ -28,7 +28,8 @@ from ..common.integrate import substeps
 from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
 from .command_pitch import command_pitch, command_pitch_branch
 from .laws import BarrierViolation
-from .output_design import OUTPUT_ROWS, build_output_design
+from .extended_design import build_design, pitch_dead_zone_center
+from .output_design import OUTPUT_ROWS
 from .output_laws import OutputLaws, pi_tracking, unpack_output
 from .output_parameters import OutputParams
 from .reference_model import HeldInputStepper
@@ -55,12 +56,13 @@ class OutputTrackingController:
 
     def __init__(self, params: OutputParams | None = None) -> None:
         self.params = p = params if params is not None else OutputParams.paper()
-        self.design = d = build_output_design(p)
+        self.design = d = build_design(p)
         self.laws = OutputLaws(d, p)
         c = p.common
         self._ref = HeldInputStepper(d.A_ref, d.B_tilde_ref)
         self._tr = HeldInputStepper(d.A_transient)
-        self._weight = c.m * c.g
+        self._weight = pitch_dead_zone_center(p)  # m g: (58) as printed
+        self._trim = d.x_trim  # 0 for the paper's design: x_p as is
         self._aero_hat = (c.rho_hat, c.S_hat, c.l, c.C_l0_hat, c.C_la_hat, c.C_d0_hat, c.C_da_hat)
         self._aero_hat += (c.C_m0_hat, c.C_ma_hat)
         self._feed = p.D_p @ np.linalg.pinv(d.B_p) if p.output_y == "model" else None
@@ -78,7 +80,7 @@ class OutputTrackingController:
     def augmented(self, x_p: np.ndarray) -> np.ndarray:
         """x = [e_y,I; x_p] (12) for the current s and x_p."""
         e_I = self.s if self._feed is None else self.s + self._feed @ (x_p - self.x_p0)
-        return np.concatenate((e_I, x_p))
+        return np.concatenate((e_I, x_p - self._trim))
 
     def start(self, t0: float, plant_state: Mapping[str, float] | Sequence[float] | np.ndarray) -> None:
         """x~_ref(t0) = [0; x_ref0] (13) (or its trim), e~_tr(t0) = x(t0) - x~_ref(t0) (41); e~(t0) must lie in (32)."""
@@ -90,9 +92,10 @@ class OutputTrackingController:
         trim = self.params.integral_start == "trim"
         K = self.design.K_LQR
         self.x_p0 = x_p.copy()
+        x_p, x_ref0 = x_p - self._trim, x_ref0 - self._trim
         self.s = integral_trim(K, x_p) if trim else np.zeros(3)
         self.x_ref = np.concatenate((integral_trim(K, x_ref0) if trim else np.zeros(3), x_ref0))
-        e0 = self.augmented(x_p) - self.x_ref
+        e0 = self.augmented(self.x_p0) - self.x_ref
         if self.laws.pp:
             eMe = self.laws.weighted(e0)
             if not eMe < self.laws.level:
@@ -154,7 +157,9 @@ class OutputTrackingController:
         theta_cmd = command_pitch(F_X, F_Z, self._weight, c.eps_X, c.eps_Z)
         M_y = moment_y(u_in, aero)
         y_cmd = np.array([theta_cmd, xu, zu])
-        self._hold = (x_p, x_p[_ROWS] - y_cmd, y_cmd, pi)
+        theta_ref = self.design.theta_reference  # None: (13) is driven by theta_cmd (58), as printed
+        y_ref = y_cmd if theta_ref is None else np.array([theta_ref, xu, zu])
+        self._hold = (x_p, x_p[_ROWS] - y_cmd, y_ref, pi)
         M = laws.M
         eMe = laws.weighted(e)
         out = {
@@ -171,7 +176,7 @@ class OutputTrackingController:
             "L_hat": aero.L_hat,
             "D_hat": aero.D_hat,
             "M_hat": aero.M_hat,
-            "theta_ref": float(self.x_ref[3]),
+            "theta_ref": float(self.x_ref[3] + self._trim[0]),
             "x_ref": float(self.x_ref[5]),
             "z_ref": float(self.x_ref[6]),
             "K_norm": float(np.linalg.norm(self.k)),

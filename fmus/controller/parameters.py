@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .extended_specs import EXTENDED_SPECS
 from .output_specs import OUTPUT_SPECS
 from .specs import Spec, Value, check_positive_diagonal, matrix_of, vector_of
 from .specs import matrix_specs as _matrix
@@ -118,8 +119,9 @@ def _specs() -> tuple[Spec, ...]:
     return tuple(s)
 
 
-#: Every parameter of the controller, in declaration order: state tracking (Table 1), then output tracking (Table 2).
-SPECS: tuple[Spec, ...] = _specs() + OUTPUT_SPECS
+#: Every parameter of the controller, in declaration order: state tracking (Table 1), output tracking (Table 2),
+#: then this project's extension of Sec V.B (:mod:`.extended_specs`).
+SPECS: tuple[Spec, ...] = _specs() + OUTPUT_SPECS + EXTENDED_SPECS
 _BY_NAME = {p.name: p for p in SPECS}
 
 
