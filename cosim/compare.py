@@ -151,6 +151,8 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
     if any_run.diagnostic is not None:
         title += f", diagnostic {any_run.diagnostic.name}"
     lines = [title, ""]
+    if any_run.preset == "extended" and scenario.extension_note:
+        lines += [scenario.extension_note, ""]
     if any_run.diagnostic is not None:
         d = any_run.diagnostic
         lines += [f"**Diagnostic `{d.name}`, not a vehicle**: {d.summary}. {d.justification}", ""]

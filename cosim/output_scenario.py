@@ -10,6 +10,9 @@ baseline closes through the pitch loop, and that loop is unstable for the printe
 
 from __future__ import annotations
 
+from fmus.controller.extended_design import chain_weights
+from fmus.controller.output_specs import OUTPUT_SPECS
+
 from .scenario import Deviation, Diagnostic, Scenario
 
 #: Table 2: the plant's true aerodynamic coefficients of the output-tracking simulations.
@@ -82,6 +85,96 @@ OUTPUT_TRACKING_DEVIATIONS = (
     ),
 )
 
+_PAPER = {spec.name: spec.default for spec in OUTPUT_SPECS}
+_Q_LQR = tuple(f"Q_LQR[{i}]" for i in range(1, 10))
+_R_LQR = tuple(f"R_LQR[{i}]" for i in range(1, 4))
+_Q_TILDE_TRANSIENT = tuple(f"controller.Q_tilde_transient[{i}]" for i in range(1, 10))
+_Q_Y = tuple(f"controller.Q_y[{i}]" for i in range(1, 10))
+#: omega of the chain design (s + omega)^n of the extended preset [1/s] (docs/output-tracking-extended.md).
+CHAIN_OMEGA = 2.0
+_Q_CHAIN, _R_CHAIN = chain_weights(CHAIN_OMEGA, 2.0, 0.08, 9.81)
+_SHARED = {d.name: d for d in OUTPUT_TRACKING_DEVIATIONS}
+
+#: This project's extension of Sec V.B, not a reproduction (docs/output-tracking-extended.md has the measurements):
+#: the laws of Thm III.2 as printed (with the Lyapunov sign) on a design model that contains the thrust direction.
+EXTENDED_DEVIATIONS = (
+    _SHARED["adaptive-sign-lyapunov"],
+    _SHARED["k-hat0-nominal"],
+    _SHARED["k-g0-small"],
+    Deviation(
+        name="design-thrust-coupled",
+        summary="(11)-(13) designed on the hover linearization of (42)-(47) through (58), (62)-(64) (x'' = -g (theta - "
+        "pi/2), D_p from (58)), (13) driven by the hover pitch: extension, not in the paper",
+        justification=(
+            "The paper's (12) treats u_outer,1 as a force along X; through (58) it only turns the thrust, and the "
+            "paper's LQR closes that loop unstably at hover (+5.65 +- 9.41i). On the linearization itself, A~_ref is "
+            "the loop at hover (measured: the loop's Jacobian has A~_ref's spectrum to 1e-4). Reverted alone (the "
+            "paper's model, y and start as the reproduction preset): the bound is left at ... s."
+        ),
+        literal={"controller.design_model": "paper"},
+        value={"controller.design_model": "thrust-coupled"},
+    ),
+    Deviation(
+        name="lqr-chain-weights",
+        summary=f"Q_LQR, R_LQR that put each chain of the coupled model at (s + {CHAIN_OMEGA:g})^n, not the Appendix's",
+        justification=(
+            "On the coupled model the Appendix's weights give a reference model that pitches 2.1 rad for the 13 m step "
+            "of (67) and a spectrum from -15.7 to -0.35, so that Thm III.2's rate condition needs |K~_e| ~ 1e4. The "
+            "symmetric root locus gives weights for (s + 2)^n per chain: spectrum in [-2.43, -1.64], 27 deg of pitch, "
+            "27 N. Reverted alone: ..."
+        ),
+        literal={f"controller.{k}": _PAPER[k] for k in _Q_LQR + _R_LQR},
+        value={f"controller.{k}": float(v) for k, v in zip(_Q_LQR + _R_LQR, (*_Q_CHAIN, *_R_CHAIN), strict=True)},
+    ),
+    Deviation(
+        name="transient-shifted-lqr",
+        summary="A~_transient = A~ - B~ K_s, K_s the LQR of A~ + 1.1 |Re lambda_min(A~_ref)| I: (36) exact, not the "
+        "Appendix's matrix",
+        justification=(
+            "The Appendix's A~_transient is not reachable from A~_ref ((36) has no solution, residual 0.73): the "
+            "least-squares K~_e is the target of (40) but not the transient model. The shifted LQR gives every "
+            "eigenvalue Re < -1.1 |Re lambda_min(A~_ref)|, so (36) holds exactly and Re lambda_max(A~_transient) < "
+            "Re lambda_min(A~_ref) by construction. Reverted alone: ..."
+        ),
+        literal={"controller.A_tilde_transient_source": "parameter"},
+        value={"controller.A_tilde_transient_source": "shifted-lqr"},
+    ),
+    Deviation(
+        name="q-transient-small",
+        summary="Q~_transient = 1e-4 I_9 and Q_y = 1e-6 I_9 instead of I_9 (the adaptation rates of (39), (40) and (16))",
+        justification=(
+            "The rates of (39), (40) scale with P~_transient, those of (16) with P_y, and both with Q~_transient, Q_y "
+            "(not fitted to this design by the paper: its Gamma~ goes with the Appendix's A~_transient, eigenvalues "
+            "-138 to -10^4). With the shifted-LQR A~_transient (eigenvalues near -6) and Q~_transient = I, P~_transient "
+            "B~ is up to 200 times the Appendix design's and the inner adaptation oscillates near 150 rad/s in forward "
+            "flight (1e-3: bursts of M_y at 36 and 44 s, 1e-4: none). Q_y = 1e-6 I gives (16) at e~ = 0 1.7 times the "
+            "rate of (39) (||P_y B~|| against ||P~_transient B~|| / kappa^2); it has no effect on MRAC-PP. Reverted "
+            "alone: ..."
+        ),
+        literal={k: 1.0 for k in _Q_TILDE_TRANSIENT + _Q_Y},
+        value={**{k: 1.0e-4 for k in _Q_TILDE_TRANSIENT}, **{k: 1.0e-6 for k in _Q_Y}},
+    ),
+    Deviation(
+        name="pitch-dead-zone-zero-thrust",
+        summary="the dead zone of (58) around zero thrust (|F_Z| <= eps_Z), as the text after (58) motivates it, not "
+        "around the hover thrust (|F_Z - m g| <= eps_Z)",
+        justification=(
+            "The text after (58) says the dead zone prevents rapid switching 'if |F_X| <= eps_X and |F_Z| <= eps_Z', "
+            "where atan2 is ill-conditioned; printed with F_Z - m g it sits at hover, where it opens the x channel "
+            "(the design's D_p vanishes) and makes theta_cmd jump by 0.1 rad at its edges. Reverted alone: ..."
+        ),
+        literal={"controller.pitch_dead_zone": "printed"},
+        value={"controller.pitch_dead_zone": "zero-thrust"},
+    ),
+)
+
+EXTENSION_NOTE = (
+    "**This project's extension of the paper, not a reproduction**: the laws of Thm III.2 as printed (with the "
+    "Lyapunov sign) designed on the hover linearization of (42)-(47) through (58) and (62)-(64) instead of the "
+    "decoupled model (12) of Sec IV.E, with an A~_transient that satisfies (36) exactly. "
+    "docs/output-tracking-extended.md has the mechanism, the ablation and the step study."
+)
+
 IDEAL_ACTUATION = Diagnostic(
     name="ideal-actuation",
     summary="the commanded F_X, F_Z, M_y applied to the plant as forces, bypassing (62)-(64): not a vehicle",
@@ -104,4 +197,6 @@ OUTPUT_TRACKING = Scenario(
     figures="output-tracking",
     diagnostics=(IDEAL_ACTUATION,),
     limits={"plant.q": 50.0, "plant.vx": 100.0, "plant.vz": 100.0},
+    extensions=EXTENDED_DEVIATIONS,
+    extension_note=EXTENSION_NOTE,
 )

@@ -3,7 +3,8 @@
 A scenario's ``literal`` preset is the paper read literally (every reading of DESIGN.md section 5 at its
 literal value). Its ``reproduction`` preset applies a list of named :class:`Deviation`; each one says what it
 changes, why, and holds the parameter values of both readings, so that any one of them can be reverted alone
-(``--without NAME``) to show what it is needed for. A :class:`Diagnostic` is not a vehicle: it swaps the
+(``--without NAME``) to show what it is needed for. A scenario may also have an ``extended`` preset: this
+project's extension of the paper (not a reproduction), its own list of deviations, ablated the same way. A :class:`Diagnostic` is not a vehicle: it swaps the
 system (e.g. forces applied straight to the plant) to isolate one part of the architecture.
 """
 
@@ -14,7 +15,7 @@ from dataclasses import dataclass, field
 from .errors import TailsitterError
 
 Value = float | str | int | bool
-PRESETS = ("literal", "reproduction")
+PRESETS = ("literal", "reproduction", "extended")
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,15 @@ class Scenario:
     diagnostics: tuple[Diagnostic, ...] = field(default=())
     #: Default runaway limits |column| <= limit (the master stops there); ``--max-abs`` adds or overrides.
     limits: dict[str, float] = field(default_factory=dict)
+    #: Deviations of the ``extended`` preset (this project's extension of the paper, not a reproduction).
+    extensions: tuple[Deviation, ...] = field(default=())
+    #: What the ``extended`` preset is, for every output that shows it.
+    extension_note: str = ""
+
+    def _pool(self, preset: str) -> tuple[Deviation, ...]:
+        if preset == "extended" and not self.extensions:
+            raise TailsitterError(f"scenario {self.name} has no extended preset (its presets: literal, reproduction)")
+        return self.extensions if preset == "extended" else self.deviations
 
     def diagnostic(self, name: str) -> Diagnostic:
         for d in self.diagnostics:
@@ -79,22 +89,23 @@ class Scenario:
         known = ", ".join(d.name for d in self.diagnostics) or "none"
         raise TailsitterError(f"scenario {self.name} has no diagnostic {name!r} (its diagnostics: {known})")
 
-    def deviation(self, name: str) -> Deviation:
-        for d in self.deviations:
+    def deviation(self, name: str, preset: str = "reproduction") -> Deviation:
+        pool = self._pool(preset)
+        for d in pool:
             if d.name == name:
                 return d
-        known = ", ".join(d.name for d in self.deviations) or "none"
+        known = ", ".join(d.name for d in pool) or "none"
         raise TailsitterError(f"scenario {self.name} has no deviation {name!r} (its deviations: {known})")
 
     def active_deviations(self, preset: str, without: tuple[str, ...] = ()) -> tuple[Deviation, ...]:
-        """The deviations a preset applies (all of them for ``reproduction``, minus ``without``)."""
+        """The deviations a preset applies (all of its list for ``reproduction``, ``extended``, minus ``without``)."""
         if preset not in PRESETS:
             raise TailsitterError(f"preset {preset!r} is not one of {', '.join(PRESETS)}")
         for name in without:
-            self.deviation(name)
+            self.deviation(name, "reproduction" if preset == "literal" else preset)
         if preset == "literal":
             return ()
-        return tuple(d for d in self.deviations if d.name not in without)
+        return tuple(d for d in self._pool(preset) if d.name not in without)
 
     def parameters(self, preset: str, law: str, without: tuple[str, ...] = ()) -> dict[str, Value]:
         """``component.variable`` values for a preset and law."""
@@ -103,6 +114,8 @@ class Scenario:
         active = self.active_deviations(preset, without)
         values: dict[str, Value] = dict(self.base)
         values["controller.law"] = law
-        for d in self.deviations:
-            values.update(d.value if d in active else d.literal)
+        for d in self.deviations + self.extensions:
+            values.update(d.literal)
+        for d in active:
+            values.update(d.value)
         return values

@@ -38,6 +38,7 @@ eps_Z, then the command pitch angle may rapidly switch ..."); the hover thrust i
 from __future__ import annotations
 
 import math
+from math import comb
 
 import numpy as np
 
@@ -97,6 +98,34 @@ def shifted_lqr_transient(p: OutputParams) -> TransientRule:
     return rule
 
 
+def chain_weights(
+    omega: float, m: float, I_y: float, g: float, r: tuple[float, float, float] = (1.0, 1e-6, 1.0)
+) -> tuple[np.ndarray, np.ndarray]:
+    """Diagonal Q_LQR (9) and R_LQR (3) that put the thrust-coupled LQR's poles near (s + omega)^n per chain.
+
+    The hover model is three chains of integrators: u_inner -> thetadot -> theta -> xdot -> x -> s_x (n = 5, the
+    gains 1/I_y, 1, -g, 1, 1), u_outer,2 -> zdot -> z -> s_z (n = 3, gain 1/m) and u_outer,1 -> s_theta (n = 1,
+    gain 1/(m g), (58)). For one chain with R = r and weights q_k on the states c_k s^k/a(s) of its output end
+    (k = 0: the integral), the return-difference identity of the LQR (Anderson and Moore, Sec 5.2; Kwakernaak
+    and Sivan, Sec 3.8, the symmetric root locus) gives Delta(s) Delta(-s) = (-1)^n s^2n + (1/r) sum_k q_k c_k^2
+    (-1)^k s^2k for the closed-loop polynomial Delta; equating it with (omega^2 - s^2)^n, i.e. Delta = (s +
+    omega)^n, gives q_k = r binom(n, k) omega^(2(n - k)) / c_k^2, all positive. The three chains are exact
+    apart from theta entering s_theta' = theta - theta_cmd; a cheap u_outer,1 (r_1 << r_in) makes that
+    coupling small (measured spectrum for omega = 2: Re lambda in [-2.43, -1.64], tests/test_vb_extended.py).
+    Order of Q_LQR: [s_theta, s_x, s_z, theta, thetadot, x, z, xdot, zdot]; of R_LQR: [u_inner, u_outer,1,
+    u_outer,2].
+    """
+    r_in, r_1, r_2 = r
+    q = np.zeros(9)
+    c_x = (g / I_y, g / I_y, g / I_y, 1.0 / I_y, 1.0 / I_y)  # s_x, x, xdot, theta, thetadot
+    for k, (i, c) in enumerate(zip((1, 5, 7, 3, 4), c_x, strict=True)):
+        q[i] = r_in * comb(5, k) * omega ** (2 * (5 - k)) / c**2
+    for k, i in enumerate((2, 6, 8)):  # s_z, z, zdot
+        q[i] = r_2 * comb(3, k) * omega ** (2 * (3 - k)) * m**2
+    q[0] = r_1 * (m * g * omega) ** 2
+    return q, np.array([r_in, r_1, r_2], float)
+
+
 def build_design(p: OutputParams, check: bool = True) -> OutputTrackingDesign:
     """The output-tracking design of ``p``: the paper's (:func:`.output_design.build_output_design` as is) or,
     with the extension's parameters, on the thrust-coupled model and/or with the shifted-LQR A~_transient."""
@@ -119,6 +148,7 @@ def pitch_dead_zone_center(p: OutputParams) -> float:
 __all__ = [
     "HOVER_TRIM",
     "build_design",
+    "chain_weights",
     "pitch_dead_zone_center",
     "shifted_lqr_gain",
     "shifted_lqr_transient",

@@ -39,7 +39,7 @@ def _specs() -> tuple[Spec, ...]:
     s = [
         Spec(
             "transient_shift",
-            1.5,
+            1.1,
             "1",
             "s / |Re lambda_min(A~_ref)| of A_tilde_transient_source = 'shifted-lqr' (extension; > 1 for Thm "
             "III.2's rate condition)",
@@ -61,7 +61,7 @@ class ExtendedParams:
     design_model: str = "paper"
     A_tilde_transient_source: str = "parameter"
     pitch_dead_zone: str = "printed"
-    transient_shift: float = 1.5
+    transient_shift: float = 1.1
 
     @classmethod
     def from_values(cls, values: Mapping[str, Value]) -> ExtendedParams:
@@ -70,7 +70,7 @@ class ExtendedParams:
         for name, allowed in EXTENDED_CHOICES.items():
             if strings[name] not in allowed:
                 raise ValueError(f"{name} = {strings[name]!r}: must be one of {', '.join(map(repr, allowed))}")
-        shift = float(values.get("transient_shift", 1.5))
+        shift = float(values.get("transient_shift", 1.1))
         if not (math.isfinite(shift) and shift > 1.0):
             raise ValueError(f"transient_shift = {shift!r}: must be finite and > 1 (Thm III.2's rate condition)")
         return cls(transient_shift=shift, **strings)
