@@ -220,7 +220,11 @@ def _add_loop_options(p: argparse.ArgumentParser, stop_help: str) -> None:
     p.add_argument("--scenario", default=None, help="paper scenario (default: state-tracking unless --system)")
     p.add_argument("--system", default=None, help="built-in system (closed-loop, open-loop) or a JSON system file")
     p.add_argument("--law", default=None, help="adaptive law of the controller (mrac, mrac-pp, ...)")
-    p.add_argument("--preset", default=None, help="literal, reproduction or extended (this project's extension; default: reproduction)")
+    p.add_argument(
+        "--preset",
+        default=None,
+        help="literal, reproduction or extended (this project's extension; default: reproduction)",
+    )
     p.add_argument("--without", action="append", default=[], metavar="DEVIATION", help="revert one deviation")
     p.add_argument("--controller", default=None, help="replace the controller component by this FMU")
     p.add_argument("--fmus", default="dist", help="folder of the FMUs (default: dist; built if missing)")
@@ -241,7 +245,11 @@ def _build_missing(system, fmu_dir: Path) -> None:  # noqa: ANN001
 
 def _run_options(p: argparse.ArgumentParser, out: str) -> None:
     """The options every running command shares."""
-    p.add_argument("--preset", default=None, help="literal, reproduction or extended (this project's extension; default: reproduction)")
+    p.add_argument(
+        "--preset",
+        default=None,
+        help="literal, reproduction or extended (this project's extension; default: reproduction)",
+    )
     p.add_argument("--without", action="append", default=[], metavar="DEVIATION", help="revert one deviation")
     p.add_argument("--diagnostic", default=None, help="a labelled non-vehicle run of the scenario: ideal-actuation")
     p.add_argument("--controller", default=None, help="replace the controller component by this FMU")

@@ -68,8 +68,9 @@ class FrozenLoop:
         out = ctrl.outputs(self.t, plant_state, self.reference)
         a = self.alloc
         theta = float(w[4])
-        T_u, T_l, _, _ = allocate(out["F_X"], out["F_Z"], out["M_y"], out["theta_cmd"], theta, a.l, a.theta_max,
-                                  a.large_error_thrust)
+        T_u, T_l, _, _ = allocate(
+            out["F_X"], out["F_Z"], out["M_y"], out["theta_cmd"], theta, a.l, a.theta_max, a.large_error_thrust
+        )
         dw = np.empty(9)
         dw[:6] = derivatives(w[:6], T_u, T_l, self.plant)
         dw[6] = theta - out["theta_cmd"]

@@ -99,8 +99,6 @@ _SHARED = {d.name: d for d in OUTPUT_TRACKING_DEVIATIONS}
 #: the laws of Thm III.2 as printed (with the Lyapunov sign) on a design model that contains the thrust direction.
 EXTENDED_DEVIATIONS = (
     _SHARED["adaptive-sign-lyapunov"],
-    _SHARED["k-hat0-nominal"],
-    _SHARED["k-g0-small"],
     Deviation(
         name="design-thrust-coupled",
         summary="(11)-(13) designed on the hover linearization of (42)-(47) through (58), (62)-(64) (x'' = -g (theta - "
@@ -141,11 +139,12 @@ EXTENDED_DEVIATIONS = (
     ),
     Deviation(
         name="q-transient-small",
-        summary="Q~_transient = 1e-4 I_9 and Q_y = 1e-6 I_9 instead of I_9 (the adaptation rates of (39), (40) and (16))",
+        summary="Q~_transient = 1e-4 I_9 and Q_y = 1e-6 I_9 instead of I_9 (the rates of (39), (40) and (16))",
         justification=(
             "The rates of (39), (40) scale with P~_transient, those of (16) with P_y, and both with Q~_transient, Q_y "
             "(not fitted to this design by the paper: its Gamma~ goes with the Appendix's A~_transient, eigenvalues "
-            "-138 to -10^4). With the shifted-LQR A~_transient (eigenvalues near -6) and Q~_transient = I, P~_transient "
+            "-138 to -10^4). With the shifted-LQR A~_transient (eigenvalues near -6) and Q~_transient = I, "
+            "P~_transient "
             "B~ is up to 200 times the Appendix design's and the inner adaptation oscillates near 150 rad/s in forward "
             "flight (1e-3: bursts of M_y at 36 and 44 s, 1e-4: none). Q_y = 1e-6 I gives (16) at e~ = 0 1.7 times the "
             "rate of (39) (||P_y B~|| against ||P~_transient B~|| / kappa^2); it has no effect on MRAC-PP. Reverted "

@@ -4,8 +4,9 @@ A scenario's ``literal`` preset is the paper read literally (every reading of DE
 literal value). Its ``reproduction`` preset applies a list of named :class:`Deviation`; each one says what it
 changes, why, and holds the parameter values of both readings, so that any one of them can be reverted alone
 (``--without NAME``) to show what it is needed for. A scenario may also have an ``extended`` preset: this
-project's extension of the paper (not a reproduction), its own list of deviations, ablated the same way. A :class:`Diagnostic` is not a vehicle: it swaps the
-system (e.g. forces applied straight to the plant) to isolate one part of the architecture.
+project's extension of the paper (not a reproduction), its own list of deviations, ablated the same way.
+A :class:`Diagnostic` is not a vehicle: it swaps the system (e.g. forces applied straight to the plant) to
+isolate one part of the architecture.
 """
 
 from __future__ import annotations

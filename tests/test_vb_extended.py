@@ -122,17 +122,20 @@ def _hover_loop(p: OutputParams, K_g: str) -> tuple[FrozenLoop, OutputTrackingCo
 
 
 def test_the_loop_linearized_at_hover_is_the_design_a_ref(design) -> None:
-    """Plant (42)-(47) + allocator (62)-(64) + the controller, differentiated at hover (K~ nominal, K~_g = 0)."""
-    loop, c = _hover_loop(extended_params(), "zero")
+    """Plant (42)-(47) + allocator (62)-(64) + the controller, differentiated at hover with K~_g = 0 and K~ at its
+    nominal value (the weight held: the equilibrium the design linearizes; the preset starts from K~ = 0)."""
+    loop, c = _hover_loop(extended_params(K_hat0_scale=1.0), "zero")
     J = loop.jacobian(loop_state(HOVER, c.s))
     J_design = J[np.ix_(TO_DESIGN, TO_DESIGN)]
     np.testing.assert_allclose(J_design, design.A_ref, atol=1e-5 * np.abs(design.A_ref).max())
     # the spectra agree too; the z chain's triple eigenvalue at -2 moves by (difference error)^(1/3)
-    np.testing.assert_allclose(np.sort_complex(spectrum(J)), np.sort_complex(np.linalg.eigvals(design.A_ref)), atol=1e-2)
+    np.testing.assert_allclose(
+        np.sort_complex(spectrum(J)), np.sort_complex(np.linalg.eigvals(design.A_ref)), atol=1e-2
+    )
 
 
 def test_the_loop_with_k_g_at_k_e_is_the_design_a_transient(design) -> None:
-    loop, c = _hover_loop(extended_params(), "K_e")
+    loop, c = _hover_loop(extended_params(K_hat0_scale=1.0), "K_e")
     J = loop.jacobian(loop_state(HOVER, c.s))[np.ix_(TO_DESIGN, TO_DESIGN)]
     np.testing.assert_allclose(J, design.A_transient, atol=1e-5 * np.abs(design.A_transient).max())
     assert max_real_eig(J) < design.re_min_ref
@@ -152,8 +155,11 @@ def test_the_same_loop_linearization_reproduces_the_papers_unstable_hover() -> N
 
 def test_new_parameters_are_fmu_parameters_with_the_papers_defaults() -> None:
     ports = {p.name: p for p in PARAMETERS}
-    for name, default in (("design_model", "paper"), ("A_tilde_transient_source", "parameter"),
-                          ("pitch_dead_zone", "printed")):
+    for name, default in (
+        ("design_model", "paper"),
+        ("A_tilde_transient_source", "parameter"),
+        ("pitch_dead_zone", "printed"),
+    ):
         assert ports[name].start == default
     p = OutputParams.paper()
     assert build_design(p, check=False).theta_reference is None
@@ -181,13 +187,20 @@ def climb_run():
 
 
 def test_extended_preset_holds_the_bound_through_the_climb(climb_run) -> None:
-    """(67): hover, then the 4 m step of z_user at t = 10 s; the reproduction preset leaves its bound at 11.5 s."""
+    """(67): hover, then the 4 m step of z_user at t = 10 s; the reproduction preset leaves its bound at 11.5 s.
+
+    K~(t0) = 0 as the text on Fig. 14 says: the vehicle sags while (39) learns the weight, then hovers and climbs.
+    """
     r, m = climb_run
     assert r.completed and r.time[-1] == pytest.approx(16.0)
-    assert m["bound_violated"] is False and m["bound_ratio_max"] < 0.01
+    assert m["bound_violated"] is False and m["bound_ratio_max"] < 0.05  # measured 0.0256 (at t = 0.16 s)
+    assert np.max(r["plant.z"]) < 0.2  # the sag while the weight is learned (measured 0.134 m)
+    k5 = int(np.searchsorted(r.time, 5.0))
+    assert r["controller.F_Z"][k5] == pytest.approx(2.0 * 9.81, rel=1e-3)  # the weight is held by t = 5 s
     assert r["plant.z"][-1] == pytest.approx(-4.0, abs=0.05)  # climbed to z_user = -4 m
-    assert np.max(np.abs(r["plant.x"])) < 0.01  # and did not drift along X
+    assert np.max(np.abs(r["plant.x"])) < 0.02  # and did not drift along X
     assert m["peak_thrust"] < 40.0  # the paper's bound on the thrust
-    # the vehicle follows the reference model (13): e~ stays small in every component
+    # after the start, the vehicle follows the reference model (13) closely in every component of e~
     e = np.column_stack([r[c] for c in OUTPUT_ERROR_COLUMNS])
-    assert np.max(np.abs(e)) < 0.05
+    after = r.time >= 5.0
+    assert np.max(np.abs(e[after])) < 0.15  # measured 0.086 (the z integral, from the sag)

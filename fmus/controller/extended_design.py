@@ -74,7 +74,8 @@ def thrust_coupled_matrices(m: float, I_y: float, g: float) -> tuple[np.ndarray,
 
 
 def thrust_coupled_model(m: float, I_y: float, g: float) -> DesignModel:
-    """The :class:`DesignModel` of ``design_model = "thrust-coupled"``: trim coordinates, (13) driven by the trim pitch."""
+    """The :class:`DesignModel` of ``design_model = "thrust-coupled"``: trim coordinates, (13) driven by the hover
+    pitch."""
     A_p, B_p, D_p = thrust_coupled_matrices(m, I_y, g)
     return DesignModel(A_p, B_p, output_matrix(), D_p, x_trim=HOVER_TRIM.copy(), theta_reference=0.0)
 
@@ -137,7 +138,7 @@ def build_design(p: OutputParams, check: bool = True) -> OutputTrackingDesign:
 
 
 def pitch_dead_zone_center(p: OutputParams) -> float:
-    """The thrust F_Z around which (58) has its dead zone [N]: m g as printed, 0 for ``pitch_dead_zone = "zero-thrust"``.
+    """The F_Z [N] around which (58) has its dead zone: m g as printed, 0 for ``pitch_dead_zone = "zero-thrust"``.
 
     It is the ``weight`` argument of :func:`.command_pitch.command_pitch`, whose dZ is F_Z - weight.
     """

@@ -27,8 +27,8 @@ import numpy as np
 from ..common.integrate import substeps
 from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
 from .command_pitch import command_pitch, command_pitch_branch
-from .laws import BarrierViolation
 from .extended_design import build_design, pitch_dead_zone_center
+from .laws import BarrierViolation
 from .output_design import OUTPUT_ROWS
 from .output_laws import OutputLaws, pi_tracking, unpack_output
 from .output_parameters import OutputParams

@@ -69,9 +69,11 @@ class MRACController(PortSlave):
         self._time = self.start_time
         ctrl.start(self.start_time, self._plant())
         r = ctrl.design.report()
+        extension = "" if params.extended.design_model == "paper" else " (this project's extension, not the paper)"
         self.log(
             f"MRACController: law = {params.common.law!r}, y = {params.output_y!r}, sign of (16)/(39) = "
-            f"{params.output_sign!r}: residuals of (11) {r['residual_riccati']:.2g}, (17) "
+            f"{params.output_sign!r}, design_model = {params.extended.design_model!r}{extension}: residuals of (11) "
+            f"{r['residual_riccati']:.2g}, (17) "
             f"{r['residual_lyapunov_y']:.2g}, (37) {r['residual_lyapunov_transient']:.2g}; M~ "
             f"({params.M_tilde_source}): max eig of A~_ref^T M~ + M~ A~_ref = {r['lmi_max']:.3g}, condition "
             f"{r['M_condition']:.4g}",

@@ -1,14 +1,19 @@
 """The loop linearized at hover (frozen nominal K~, K~_g = 0 or K~_e) against the design's A~_ref, A~_transient."""
-import sys
+
 import math
+import sys
+
 import numpy as np
+
 sys.path.insert(0, "research/vb")
 from design_report import BASE, weights
+
+from cosim.loop_linearization import FrozenLoop, loop_state, spectrum
+from fmus.controller.output_laws import N_K
 from fmus.controller.output_parameters import OutputParams
 from fmus.controller.output_tracking import OutputTrackingController
-from fmus.controller.output_laws import N_K
 from fmus.plant.dynamics import PlantParameters
-from cosim.loop_linearization import FrozenLoop, loop_state, spectrum
+
 
 def hover_check(values, kg="zero"):
     p = OutputParams.paper(**values)
@@ -22,6 +27,7 @@ def hover_check(values, kg="zero"):
     loop = FrozenLoop(c, PlantParameters.table2())
     J = loop.jacobian(loop_state(hover, c.s))
     return spectrum(J), c.design
+
 
 if __name__ == "__main__":
     v = {**BASE, **weights([0.1, 10, 2, 0.3, 1, 5, 1, 5, 1], [0.5, 5, 5])}

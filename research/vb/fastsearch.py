@@ -1,9 +1,12 @@
 """Random search of diagonal Q_LQR, R_LQR on the thrust-coupled model (no LMI: fast)."""
+
 import sys
+
 import numpy as np
 from scipy.linalg import expm
+
 sys.path.insert(0, "research/vb")
-from fmus.controller.extended_design import thrust_coupled_matrices, shifted_lqr_gain
+from fmus.controller.extended_design import shifted_lqr_gain, thrust_coupled_matrices
 from fmus.controller.output_design import augmented_matrices, output_matrix, riccati
 from fmus.reference.trajectories import output_tracking
 
@@ -34,18 +37,31 @@ def metrics(q, r, shift=1.1):
     n = 9
     Phi = expm(np.block([[Aref, BREF], [np.zeros((3, n + 3))]]) * H)
     Ad, Bd = Phi[:n, :n], Phi[:n, n:]
-    x = np.zeros(n); X = np.empty((len(REF), n))
+    x = np.zeros(n)
+    X = np.empty((len(REF), n))
     for k in range(len(REF)):
-        X[k] = x; x = Ad @ x + Bd @ REF[k]
+        X[k] = x
+        x = Ad @ x + Bd @ REF[k]
     U = -(K @ X.T).T
     dth = X[:, 3]
-    ax = g * np.tan(np.clip(-dth, -1.5, 1.5)); az = -U[:, 2] / m
+    ax = g * np.tan(np.clip(-dth, -1.5, 1.5))
+    az = -U[:, 2] / m
     T = m * np.sqrt(ax**2 + (g + az) ** 2)
     ex = np.abs(X[:, 5] - REF[:, 1])
-    return dict(ref_min=ev.real.min(), ref_max=ev.real.max(), spread=ev.real.min() / ev.real.max(),
-                tr_max=np.linalg.eigvals(Atr).real.max(), Ke=np.abs(Ke).max(), seg=seg, tilt=np.abs(dth).max(),
-                T=T.max(), ex_ramp=ex[(TT > 45) & (TT < 52)].max(), ex_end=ex[TT > 62].max(),
-                ez=np.abs(X[:, 6] - REF[:, 2])[(TT > 20) & (TT < 30)].max(), cmd=np.abs(-U[:, 1] / (m * g) - dth).max())
+    return dict(
+        ref_min=ev.real.min(),
+        ref_max=ev.real.max(),
+        spread=ev.real.min() / ev.real.max(),
+        tr_max=np.linalg.eigvals(Atr).real.max(),
+        Ke=np.abs(Ke).max(),
+        seg=seg,
+        tilt=np.abs(dth).max(),
+        T=T.max(),
+        ex_ramp=ex[(TT > 45) & (TT < 52)].max(),
+        ex_end=ex[TT > 62].max(),
+        ez=np.abs(X[:, 6] - REF[:, 2])[(TT > 20) & (TT < 30)].max(),
+        cmd=np.abs(-U[:, 1] / (m * g) - dth).max(),
+    )
 
 
 def show(q, r, shift=1.1, label=""):
@@ -57,10 +73,12 @@ def show(q, r, shift=1.1, label=""):
 if __name__ == "__main__":
     rng = np.random.default_rng(int(sys.argv[1]) if len(sys.argv) > 1 else 0)
     N = int(sys.argv[2]) if len(sys.argv) > 2 else 300
-    base_q = np.log10([100, 0.01, 0.25, 11.11, 1, 0.04, 1, 0.04, 1]); base_r = np.log10([4, 0.04, 0.04])
+    base_q = np.log10([100, 0.01, 0.25, 11.11, 1, 0.04, 1, 0.04, 1])
+    base_r = np.log10([4, 0.04, 0.04])
     best = []
     for i in range(N):
-        lq = base_q + rng.uniform(-3, 3, 9); lr = base_r + rng.uniform(-3, 3, 3)
+        lq = base_q + rng.uniform(-3, 3, 9)
+        lr = base_r + rng.uniform(-3, 3, 3)
         q, r = 10**lq, 10**lr
         try:
             mt = metrics(q, r)

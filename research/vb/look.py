@@ -1,8 +1,11 @@
 """Quick plots of a saved run: python research/vb/look.py NAME [t0 t1]."""
+
 import sys
 from pathlib import Path
-import numpy as np
+
 import matplotlib
+import numpy as np
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 

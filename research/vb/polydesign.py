@@ -5,7 +5,9 @@ Chains of the hover model: u_inner -> q -> theta -> xdot -> x -> s_x (5 integrat
 c s^k, Delta(s) Delta(-s) = (-1)^n s^2n + (1/r) sum_k q_k c_k^2 (-1)^k s^2k; matching (w^2 - s^2)^n gives
 q_k = r binom(n, k) w^(2(n-k)) / c_k^2.
 """
+
 from math import comb
+
 import numpy as np
 
 g, m, Iy = 9.81, 2.0, 0.08
@@ -26,8 +28,10 @@ def chain_weights(w_theta, w_x, w_z, r=(1.0, 1.0, 1.0)):
 
 if __name__ == "__main__":
     import sys
+
     sys.path.insert(0, "research/vb")
-    from fastsearch import show, design
+    from fastsearch import design, show
+
     for wt, wx, wz in [(2, 2, 2), (3, 2, 2), (2, 1.5, 1.5), (2.5, 2, 1.5)]:
         q, r = chain_weights(wt, wx, wz)
         print(wt, wx, wz, np.round(q, 6))

@@ -3,6 +3,7 @@
 Usage: python research/vb/sim.py NAME STOP [preset] [key=value ...]   (keys without the 'controller.' prefix
 are controller parameters). Saves research/vb/out/NAME.npz with the recorded columns.
 """
+
 import sys
 import time
 from pathlib import Path
@@ -26,14 +27,28 @@ def frozen_spectrum(master, t):
     alloc = comps["allocator"].slave
     ref = comps["reference"].slave.values
     state = {n: float(v) for n, v in zip(STATE_NAMES, plant.state)}
-    loop = FrozenLoop(ctrl, plant.params, Allocation(alloc.l, alloc.theta_max, alloc.large_error_thrust),
-                      (float(ref["x_user"]), float(ref["z_user"])), t)
+    loop = FrozenLoop(
+        ctrl,
+        plant.params,
+        Allocation(alloc.l, alloc.theta_max, alloc.large_error_thrust),
+        (float(ref["x_user"]), float(ref["z_user"])),
+        t,
+    )
     from cosim.loop_linearization import spectrum
+
     J = loop.jacobian(loop_state(state, ctrl.s))
     if SNAPSHOTS is not None:
         import copy
-        SNAPSHOTS.append(dict(t=t, ctrl=copy.deepcopy(ctrl), state=state, plant=plant.params,
-                              ref=(float(ref["x_user"]), float(ref["z_user"]))))
+
+        SNAPSHOTS.append(
+            dict(
+                t=t,
+                ctrl=copy.deepcopy(ctrl),
+                state=state,
+                plant=plant.params,
+                ref=(float(ref["x_user"]), float(ref["z_user"])),
+            )
+        )
     return spectrum(J)
 
 
@@ -48,13 +63,14 @@ def run(name, stop, preset="reproduction", law="mrac-pp-output", step=None, lin=
     t0 = time.time()
     limits = {k: v for k, v in r.scenario.limits.items() if k.split(".")[0] in r.system.components}
     master = InProcessMaster(r.system)
-    gains, gt = [], []
+    gains, gt, spectra = [], [], []
 
     lin_k = {int(round(float(tl) / r.step)) for tl in lin}
 
     def progress(k, n):
         if k in lin_k:
             ev = frozen_spectrum(master, k * r.step)
+            spectra.append((k * r.step, *ev))
             print(f"   t={k * r.step:.3f} frozen loop: " + " ".join(f"{e.real:.3f}{e.imag:+.3f}j" for e in ev[:4]))
         if k % 50 == 0:
             gains.append(master.components["controller"].slave.controller.k.copy())
@@ -64,9 +80,18 @@ def run(name, stop, preset="reproduction", law="mrac-pp-output", step=None, lin=
     wall = time.time() - t0
     m = compute_metrics(res, OUTPUT_ERROR_COLUMNS, step=r.step)
     OUT.mkdir(exist_ok=True)
-    np.savez_compressed(OUT / f"{name}.npz", time=res.time, gains=np.array(gains), gains_t=np.array(gt), **{k: np.asarray(v) for k, v in res.columns.items()})
-    print(f"{name}: t_end={res.time[-1]:.3f} completed={res.completed} wall={wall:.0f}s "
-          f"ratio={m['bound_ratio_max']} L2={m['L2_error']} Linf={m['Linf_error']} Tpeak={m['peak_thrust']}")
+    np.savez_compressed(
+        OUT / f"{name}.npz",
+        time=res.time,
+        gains=np.array(gains),
+        spectra=np.array(spectra),
+        gains_t=np.array(gt),
+        **{k: np.asarray(v) for k, v in res.columns.items()},
+    )
+    print(
+        f"{name}: t_end={res.time[-1]:.3f} completed={res.completed} wall={wall:.0f}s "
+        f"ratio={m['bound_ratio_max']} L2={m['L2_error']} Linf={m['Linf_error']} Tpeak={m['peak_thrust']}"
+    )
     if not res.completed:
         print("   ", res.stop_reason[:300])
     return res, m
