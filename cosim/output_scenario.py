@@ -153,18 +153,6 @@ EXTENDED_DEVIATIONS = (
         literal={k: 1.0 for k in _Q_TILDE_TRANSIENT + _Q_Y},
         value={**{k: 1.0e-4 for k in _Q_TILDE_TRANSIENT}, **{k: 1.0e-6 for k in _Q_Y}},
     ),
-    Deviation(
-        name="pitch-dead-zone-zero-thrust",
-        summary="the dead zone of (58) around zero thrust (|F_Z| <= eps_Z), as the text after (58) motivates it, not "
-        "around the hover thrust (|F_Z - m g| <= eps_Z)",
-        justification=(
-            "The text after (58) says the dead zone prevents rapid switching 'if |F_X| <= eps_X and |F_Z| <= eps_Z', "
-            "where atan2 is ill-conditioned; printed with F_Z - m g it sits at hover, where it opens the x channel "
-            "(the design's D_p vanishes) and makes theta_cmd jump by 0.1 rad at its edges. Reverted alone: ..."
-        ),
-        literal={"controller.pitch_dead_zone": "printed"},
-        value={"controller.pitch_dead_zone": "zero-thrust"},
-    ),
 )
 
 EXTENSION_NOTE = (

@@ -123,8 +123,9 @@ def _hover_loop(p: OutputParams, K_g: str) -> tuple[FrozenLoop, OutputTrackingCo
 
 def test_the_loop_linearized_at_hover_is_the_design_a_ref(design) -> None:
     """Plant (42)-(47) + allocator (62)-(64) + the controller, differentiated at hover with K~_g = 0 and K~ at its
-    nominal value (the weight held: the equilibrium the design linearizes; the preset starts from K~ = 0)."""
-    loop, c = _hover_loop(extended_params(K_hat0_scale=1.0), "zero")
+    nominal value (the weight held: the equilibrium the design linearizes; the preset starts from K~ = 0), on the
+    smooth branch of (58) (the zero-thrust reading of its dead zone puts hover there)."""
+    loop, c = _hover_loop(extended_params(K_hat0_scale=1.0, pitch_dead_zone="zero-thrust"), "zero")
     J = loop.jacobian(loop_state(HOVER, c.s))
     J_design = J[np.ix_(TO_DESIGN, TO_DESIGN)]
     np.testing.assert_allclose(J_design, design.A_ref, atol=1e-5 * np.abs(design.A_ref).max())
@@ -135,10 +136,22 @@ def test_the_loop_linearized_at_hover_is_the_design_a_ref(design) -> None:
 
 
 def test_the_loop_with_k_g_at_k_e_is_the_design_a_transient(design) -> None:
-    loop, c = _hover_loop(extended_params(K_hat0_scale=1.0), "K_e")
+    loop, c = _hover_loop(extended_params(K_hat0_scale=1.0, pitch_dead_zone="zero-thrust"), "K_e")
     J = loop.jacobian(loop_state(HOVER, c.s))[np.ix_(TO_DESIGN, TO_DESIGN)]
     np.testing.assert_allclose(J, design.A_transient, atol=1e-5 * np.abs(design.A_transient).max())
     assert max_real_eig(J) < design.re_min_ref
+
+
+def test_inside_the_printed_dead_zone_of_58_the_extended_hover_is_neutral_not_unstable(design) -> None:
+    """The preset keeps (58) as printed: at hover theta_cmd = pi/2, the feedthrough D_p of the design vanishes and
+    s_theta is a free integrator (eigenvalue 0); every other mode is the design's loop without D_p, all stable."""
+    loop, c = _hover_loop(extended_params(K_hat0_scale=1.0), "zero")
+    ev = spectrum(loop.jacobian(loop_state(HOVER, c.s)))
+    B_dead = design.B_tilde.copy()
+    B_dead[:3] = 0.0  # no D_p: u_outer,1 does not reach theta_cmd inside the dead zone
+    expected = np.linalg.eigvals(design.A_tilde - B_dead @ design.K_LQR)
+    np.testing.assert_allclose(np.sort_complex(ev), np.sort_complex(expected), atol=1e-2)
+    assert abs(ev[0]) < 1e-6 and ev[1].real < -1.7
 
 
 def test_the_same_loop_linearization_reproduces_the_papers_unstable_hover() -> None:

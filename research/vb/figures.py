@@ -1,6 +1,5 @@
 """Figures of docs/output-tracking-extended.md from the design and the campaign results (research/vb/out)."""
-import json
-import math
+
 import sys
 from pathlib import Path
 
@@ -11,11 +10,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parents[2] / "tests"))
+from test_vb_extended import extended_params  # noqa: E402
+
 from cosim.linearization import hover_spectrum  # noqa: E402
 from fmus.controller.extended_design import build_design  # noqa: E402
 from fmus.controller.output_design import build_output_design  # noqa: E402
 from fmus.controller.output_parameters import OutputParams  # noqa: E402
-from test_vb_extended import extended_params  # noqa: E402
 
 HERE = Path(__file__).parent
 DOCS = HERE.parents[1] / "docs" / "figures"
@@ -61,7 +61,9 @@ def spectra_figure() -> Path:
 
 
 def frozen_figure() -> Path | None:
-    files = [(HERE / "out" / f"{n}.npz", label) for n, label in (("spec_ext", "extended"), ("spec_repro", "reproduction"))]
+    files = [
+        (HERE / "out" / f"{n}.npz", label) for n, label in (("spec_ext", "extended"), ("spec_repro", "reproduction"))
+    ]
     files = [(f, label) for f, label in files if f.exists()]
     if not files:
         return None
