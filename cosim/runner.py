@@ -7,11 +7,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import scenarios
-from .errors import TailsitterError
-from .master import Master
-from .results import Results
-from .system import System, closed_loop, fmu_filename, load
+from . import paper as scenarios
+from .core.errors import TailsitterError
+from .core.grid import TimeGrid
+from .core.kernel import Kernel
+from .core.master import Master
+from .core.results import Results
+from .core.stops import StopRules
+from .core.system import System, fmu_filename
+from .loop.systems import closed_loop, load
 
 DEFAULT_OPEN_LOOP_STOP = 10.0
 DEFAULT_OPEN_LOOP_STEP = 0.01
@@ -45,7 +49,8 @@ class Run:
     diagnostic: scenarios.Diagnostic | None = None
 
 
-def _coerce(value: str) -> float | str:
+def coerce(value: str) -> float | str:
+    """A ``--set`` value as the run gives it to the system: a number where it reads as one, else the text."""
     try:
         return float(value)
     except ValueError:
@@ -69,9 +74,9 @@ def prepare(
     With a scenario, the closed loop runs with the scenario's parameters for
     the preset and law; without one, the system (default ``open-loop``) runs
     with its own parameters. ``sets`` come last and win. ``diagnostic`` names one of the scenario's
-    :class:`~cosim.scenario.Diagnostic` (a labelled non-vehicle run: its system and values on top of the preset).
+    :class:`~cosim.paper.scenario.Diagnostic` (a labelled non-vehicle run: its system and values on top of the preset).
     """
-    sets = {k: _coerce(v) for k, v in (sets or {}).items()}
+    sets = {k: coerce(v) for k, v in (sets or {}).items()}
     if scenario is not None:
         sc = scenarios.get(scenario)
         law = law or sc.laws[-1]
@@ -99,17 +104,83 @@ def prepare(
         h = DEFAULT_OPEN_LOOP_STEP if step is None else step
         run = Run(sys_.name, sys_, stop, h)
     if controller is not None:
-        run.system = run.system.with_component("controller", fmu_filename(controller))
+        run.system = replace_controller(run.system, controller)
+        if run.scenario is not None:
+            run.law = None  # the scenario's law was the MRAC controller's
+            run.label = f"{run.scenario.name} with {controller} ({run.preset})"
     run.system = run.system.with_parameters(sets)
     return run
 
 
-def fmus_present(system: System, fmu_dir: Path) -> bool:
-    """True if every FMU the system names exists."""
-    return all((Path(f) if Path(f).is_absolute() else fmu_dir / f).exists() for f in system.components.values())
+def replace_controller(system: System, controller: str) -> System:
+    """``system`` with another controller FMU, keeping only the controller parameters it declares.
+
+    A scenario sets the MRAC controller's parameters (law, gains, barrier); a project FMU keeps those its ports
+    declare (e.g. PDController's m, I_y), any other FMU none of them.
+    """
+    from fmus.packaging.catalog import CATALOG
+
+    fmu = fmu_filename(controller)
+    ports = {f"{s.model_identifier}.fmu": s for s in CATALOG}.get(Path(fmu).name)
+    declared = {p.name for p in ports.ports()} if ports is not None else set()
+    swapped = system.with_component("controller", fmu)
+    swapped.parameters["controller"] = {
+        k: v for k, v in swapped.parameters.get("controller", {}).items() if k in declared
+    }
+    return swapped
 
 
 ENGINES = ("fmu", "inprocess")
+
+
+def make_kernel(system: System, fmu_dir: Path, coupling: str = "gauss-seidel", engine: str = "fmu") -> Kernel:
+    """The kernel of a system on an engine: ``"fmu"`` (the built FMUs through FMI) or ``"inprocess"``.
+
+    ``"inprocess"`` runs the same slave classes called directly, no FMI: the same numbers to the bit,
+    faster (:mod:`cosim.loop.inprocess`).
+    """
+    if engine not in ENGINES:
+        raise TailsitterError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
+    if engine == "fmu":
+        return Master(system, fmu_dir, coupling)
+    from .loop.inprocess import InProcessMaster
+
+    return InProcessMaster(system, coupling)
+
+
+def run_limits(run: Run, limits: dict[str, float] | None) -> dict[str, float]:
+    """The runaway limits of a run: the scenario's (for the components the system has), then the user's."""
+    scenario = {
+        k: v
+        for k, v in (run.scenario.limits if run.scenario else {}).items()
+        if k.split(".")[0] in run.system.components
+    }
+    return {**scenario, **(limits or {})}
+
+
+def check(
+    run: Run,
+    fmu_dir: Path,
+    coupling: str = "gauss-seidel",
+    limits: dict[str, float] | None = None,
+    engine: str = "fmu",
+    stop_on_ground: bool = False,
+) -> str:
+    """Everything :func:`simulate` would check, without running: a one-line summary, or a TailsitterError.
+
+    The system is loaded on its engine (model descriptions read, connections, types and parameter values
+    checked), the time grid and the stop rules are built, and every unit is initialized (so a model refuses
+    its parameters here, as it would at the start of the run) and freed.
+    """
+    grid = TimeGrid(0.0, run.stop_time, run.step)
+    with make_kernel(run.system, fmu_dir, coupling, engine) as kernel:
+        StopRules(kernel.real_columns, run_limits(run, limits), stop_on_ground, components=list(kernel.units))
+        kernel.initialize(0.0, run.stop_time)
+        columns = len(kernel.columns)
+    return (
+        f"{run.label}: {len(run.system.components)} components, {columns} recorded columns, "
+        f"{grid.n} steps of {run.step:g} s to {run.stop_time:g} s on the {engine} engine ({coupling}): ready"
+    )
 
 
 def simulate(
@@ -122,49 +193,30 @@ def simulate(
     stream: Path | None = None,
     stop_on_ground: bool = False,
 ) -> Results:
-    """Execute a run and return its results (written to ``stream`` as it goes, if given).
-
-    ``engine`` is ``"fmu"`` (the built FMUs through FMI, the default) or
-    ``"inprocess"`` (the same slave classes called directly, no FMI: the same
-    numbers to the bit, faster; see :mod:`cosim.inprocess`).
-    """
-    if engine not in ENGINES:
-        raise TailsitterError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
-    limits = {**(run.scenario.limits if run.scenario else {}), **(limits or {})}
-    limits = {k: v for k, v in limits.items() if k.split(".")[0] in run.system.components}
-    n = int(round(run.stop_time / run.step))
-    callback = progress(n) if progress is not None else None
+    """Execute a run on an engine (:func:`make_kernel`) and return its results (streamed to ``stream``)."""
+    grid = TimeGrid(0.0, run.stop_time, run.step)
+    callback = progress(grid.n) if progress is not None else None
     try:
-        if engine == "fmu":
-            with Master(run.system, fmu_dir, coupling) as master:
-                results = master.run(
-                    run.stop_time,
-                    run.step,
-                    max_abs=limits,
-                    progress=callback,
-                    stream=stream,
-                    stop_on_ground=stop_on_ground,
-                )
-                results.wall_time_s = master.wall_time
-        else:
-            from .inprocess import InProcessMaster
-
-            results = InProcessMaster(run.system, coupling).run(
-                run.stop_time, run.step, max_abs=limits, progress=callback, stop_on_ground=stop_on_ground
+        with make_kernel(run.system, fmu_dir, coupling, engine) as kernel:
+            return kernel.run(
+                run.stop_time,
+                run.step,
+                max_abs=run_limits(run, limits),
+                progress=callback,
+                stream=stream,
+                stop_on_ground=stop_on_ground,
             )
-            if stream is not None:
-                results.write_csv(stream)
     finally:
         if callback is not None and hasattr(callback, "close"):
             callback.close()
-    return results
 
 
 def run_metrics(run: Run, results: Results) -> dict:
     """metrics.json content: the metrics, the run's settings and its deviations."""
-    from .metrics import compute_metrics
+    from .paper.metrics import compute_metrics, error_columns
 
-    metrics = compute_metrics(results, step=run.step, wall_time_s=results.wall_time_s)
+    columns = error_columns(run.law, results)
+    metrics = compute_metrics(results, columns, step=run.step, wall_time_s=results.wall_time_s)
     metrics["run"] = {
         "label": run.label,
         "scenario": run.scenario.name if run.scenario else None,
@@ -182,7 +234,7 @@ def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out
 
     The end of a stopped run goes to ``last_seconds.png`` (one run) or ``last_seconds_<label>.png``.
     """
-    from . import figures as figs
+    from .paper import figures as figs
 
     if scenario.figures == "state-tracking":
         paths = figs.write_state_tracking_figures(runs, out)
@@ -193,7 +245,7 @@ def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out
             continue
         name = "last_seconds.png" if len(runs) == 1 else f"last_seconds_{label.lower()}.png"
         columns = [c for c in LAST_SECONDS_COLUMNS if c in res]
-        path = figs.last_seconds({label: res}, 3.0, columns, out / name, f"{label}: {res.stop_reason}")
+        path = figs.last_seconds({label: res}, 3.0, columns, out / name)
         if path is not None:
             paths.append(path)
     return paths

@@ -21,24 +21,10 @@ def fmu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
-    session.config._tailsitter_exitstatus = int(exitstatus)  # type: ignore[attr-defined]
+def scenario_run(fmu_dir: Path, scenario: str, law: str):  # noqa: ANN201 - (Run, Results, metrics)
+    """A paper scenario's run under its reproduction preset and default step, through FMI, with its metrics."""
+    from cosim import runner
 
-
-@pytest.hookimpl(trylast=True)
-def pytest_unconfigure(config: pytest.Config) -> None:
-    """Leave with ``os._exit`` and pytest's own exit status, after the report is written.
-
-    This process loads hundreds of pythonfmu FMUs; pythonfmu 0.7.0's binary finalizes its interpreter from a
-    C++ destructor at exit, after an atexit handler freed what it reads (cosim/hostenv.py, item 5), and the
-    process then sometimes aborts ("corrupted double-linked list", seen once in a clean-clone CI run after
-    349 passed). ``_exit`` skips those destructors; the exit status stays pytest's.
-    """
-    import sys
-
-    code = getattr(config, "_tailsitter_exitstatus", None)
-    if code is None:
-        return
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    run = runner.prepare(scenario=scenario, law=law)
+    results = runner.simulate(run, fmu_dir)
+    return run, results, runner.run_metrics(run, results)

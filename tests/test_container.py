@@ -12,9 +12,9 @@ from fmpy import read_model_description
 from fmpy.util import read_csv
 
 from cosim.cli import main
-from cosim.container import DEFAULT_OUTPUTS
-from cosim.master import simulate
-from cosim.system import closed_loop
+from cosim.core.master import simulate
+from cosim.interop.container import DEFAULT_OUTPUTS
+from cosim.loop.systems import closed_loop
 
 HOLDING = {"controller.law": "mrac-pp", "controller.K_hat0_scale": 1.0}
 
@@ -32,7 +32,7 @@ def test_the_container_in_fmpy_simulate_equals_the_master(fmu_dir: Path, tmp_pat
     fmpy = Path(sys.executable).parent / "fmpy"
     cmd = [str(fmpy), "simulate", str(loop), "--stop-time", "0.5", "--output-interval", "0.01"]
     # One OpenBLAS thread: with scipy's thread pool alive when the container unloads its FMUs, the process
-    # aborts at exit after the run in about 4 runs of 10 (cosim/hostenv.py, item 4).
+    # aborts at exit after the run in about 4 runs of 10 (cosim/interop/hostenv.py, item 4).
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
     proc = subprocess.run([*cmd, "--output-file", str(csv)], capture_output=True, text=True, timeout=300, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]

@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim import runner, scenarios
-from cosim.linearization import hover_spectrum
-from cosim.loop_linearization import FrozenLoop, loop_state, spectrum
-from cosim.metrics import OUTPUT_ERROR_COLUMNS, compute_metrics
+from cosim import paper as scenarios
+from cosim import runner
+from cosim.paper.linearization import hover_spectrum
+from cosim.paper.loop_linearization import FrozenLoop, loop_state, spectrum
+from cosim.paper.metrics import OUTPUT_ERROR_COLUMNS, compute_metrics
 from fmus.controller.design import lyapunov_residual, max_real_eig
 from fmus.controller.extended_design import (
     HOVER_TRIM,

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim import runner
-from cosim.metrics import OUTPUT_ERROR_COLUMNS, compute_metrics
+from cosim.paper.metrics import OUTPUT_ERROR_COLUMNS, compute_metrics
 
 HERE = Path(__file__).parent
 

@@ -8,7 +8,7 @@ import numpy as np
 sys.path.insert(0, "research/vb")
 from design_report import BASE, weights
 
-from cosim.loop_linearization import FrozenLoop, loop_state, spectrum
+from cosim.paper.loop_linearization import FrozenLoop, loop_state, spectrum
 from fmus.controller.output_laws import N_K
 from fmus.controller.output_parameters import OutputParams
 from fmus.controller.output_tracking import OutputTrackingController

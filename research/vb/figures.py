@@ -12,7 +12,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parents[2] / "tests"))
 from test_vb_extended import extended_params  # noqa: E402
 
-from cosim.linearization import hover_spectrum  # noqa: E402
+from cosim.paper.linearization import hover_spectrum  # noqa: E402
 from fmus.controller.extended_design import build_design  # noqa: E402
 from fmus.controller.output_design import build_output_design  # noqa: E402
 from fmus.controller.output_parameters import OutputParams  # noqa: E402

@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import sim
 
-from cosim.loop_linearization import FrozenLoop, loop_state, spectrum
+from cosim.paper.loop_linearization import FrozenLoop, loop_state, spectrum
 from fmus.controller.output_laws import N_K
 
 sim.SNAPSHOTS = []

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from cosim.linearization import hover_spectrum
+from cosim.paper.linearization import hover_spectrum
 from fmus.controller.output_design import build_output_design
 from fmus.controller.output_parameters import OutputParams
 

@@ -11,14 +11,14 @@ from pathlib import Path
 import numpy as np
 
 from cosim import runner
-from cosim.metrics import OUTPUT_ERROR_COLUMNS, compute_metrics
+from cosim.paper.metrics import OUTPUT_ERROR_COLUMNS, compute_metrics
 
 OUT = Path(__file__).parent / "out"
 
 
 def frozen_spectrum(master, t):
     """Eigenvalues of the loop linearized at the current state with the controller's gains frozen."""
-    from cosim.loop_linearization import Allocation, FrozenLoop, loop_state
+    from cosim.paper.loop_linearization import Allocation, FrozenLoop, loop_state
     from fmus.plant.dynamics import STATE_NAMES
 
     comps = master.components
@@ -34,7 +34,7 @@ def frozen_spectrum(master, t):
         (float(ref["x_user"]), float(ref["z_user"])),
         t,
     )
-    from cosim.loop_linearization import spectrum
+    from cosim.paper.loop_linearization import spectrum
 
     J = loop.jacobian(loop_state(state, ctrl.s))
     if SNAPSHOTS is not None:
@@ -58,7 +58,7 @@ SNAPSHOTS = None
 def run(name, stop, preset="reproduction", law="mrac-pp-output", step=None, lin=(), **sets):
     sets = {(k if "." in k else f"controller.{k}"): str(v) for k, v in sets.items()}
     r = runner.prepare(scenario="output-tracking", law=law, preset=preset, sets=sets, stop_time=stop, step=step)
-    from cosim.inprocess import InProcessMaster
+    from cosim.loop.inprocess import InProcessMaster
 
     t0 = time.time()
     limits = {k: v for k, v in r.scenario.limits.items() if k.split(".")[0] in r.system.components}
