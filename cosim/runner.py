@@ -16,6 +16,7 @@ from .core.results import Results
 from .core.stops import StopRules
 from .core.system import System, fmu_filename
 from .loop.systems import closed_loop, load
+from .paper.scenario import title_note
 
 DEFAULT_OPEN_LOOP_STOP = 10.0
 DEFAULT_OPEN_LOOP_STEP = 0.01
@@ -229,8 +230,12 @@ def run_metrics(run: Run, results: Results) -> dict:
     return metrics
 
 
-def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out: Path) -> list[Path]:
+def scenario_figures(
+    scenario: scenarios.Scenario, runs: dict[str, Results], out: Path, preset: str | None = None
+) -> list[Path]:
     """The scenario's figures of the paper for labelled runs, and the last seconds of each run that stopped.
+
+    The titles of an ``extended`` run say it is this project's extension (:func:`~cosim.paper.scenario.title_note`).
 
     The end of a stopped run goes to ``last_seconds.png`` (one run) or ``last_seconds_<label>.png``.
     """
@@ -239,7 +244,7 @@ def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out
     if scenario.figures == "state-tracking":
         paths = figs.write_state_tracking_figures(runs, out)
     else:
-        paths = figs.write_output_tracking_figures(runs, out)
+        paths = figs.write_output_tracking_figures(runs, out, title_note(preset))
     for label, res in runs.items():
         if res.completed:
             continue
@@ -271,7 +276,7 @@ def execute(
     )
     metrics = run_metrics(run, results)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    figures = scenario_figures(run.scenario, {run.law or run.label: results}, out) if run.scenario else []
+    figures = scenario_figures(run.scenario, {run.law or run.label: results}, out, run.preset) if run.scenario else []
     end = "completed" if results.completed else f"stopped: {results.stop_reason}"
     parts = [f"{run.label}: {end}; t_end = {results.time[-1]:g} s; wall {results.wall_time_s:.2f} s"]
     for key in ("L2_error", "Linf_error", "bound_ratio_max"):

@@ -17,9 +17,11 @@ import pytest
 
 from cosim import paper as scenarios
 from cosim import runner
+from cosim.paper import figures
 from cosim.paper.linearization import hover_spectrum
 from cosim.paper.loop_linearization import FrozenLoop, loop_state, spectrum
 from cosim.paper.metrics import OUTPUT_ERROR_COLUMNS, compute_metrics
+from cosim.paper.scenario import title_note
 from fmus.controller.design import lyapunov_residual, max_real_eig
 from fmus.controller.extended_design import (
     HOVER_TRIM,
@@ -57,6 +59,11 @@ def test_extended_preset_is_labelled_as_an_extension() -> None:
     run = runner.prepare(scenario="output-tracking", law="mrac-pp-output", preset="extended", stop_time=1.0)
     assert "(extended)" in run.label
     assert "extension of the paper, not a reproduction" in SCENARIO.extension_note
+    # the figures of an extended run say so in their titles; the paper's presets keep "Paper Fig. N"
+    assert figures._title(11, "Trajectory", title_note("extended")).startswith(
+        "Fig. 11 as in the paper, preset extended (this project's extension, not a reproduction)"
+    )
+    assert figures._title(11, "Trajectory", title_note("reproduction")) == "Paper Fig. 11: Trajectory"
     names = [d.name for d in run.deviations]
     assert "design-thrust-coupled" in names and "output-y-model" not in names
     with pytest.raises(Exception, match="no deviation 'output-y-model'"):

@@ -154,7 +154,7 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
     any_run = next(iter(runs.values()))
     scenario = any_run.scenario
     assert scenario is not None
-    figs = scenario_figures(scenario, {law.upper(): res for law, res in results.items()}, out)
+    figs = scenario_figures(scenario, {law.upper(): res for law, res in results.items()}, out, any_run.preset)
     title = f"# {scenario.name} (paper Sec. {scenario.section}), preset {any_run.preset}"
     if any_run.diagnostic is not None:
         title += f", diagnostic {any_run.diagnostic.name}"

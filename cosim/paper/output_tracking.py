@@ -10,6 +10,8 @@ baseline closes through the pitch loop, and that loop is unstable for the printe
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from fmus.controller.extended_design import chain_weights
 from fmus.controller.output_specs import OUTPUT_SPECS
 
@@ -98,7 +100,11 @@ _SHARED = {d.name: d for d in OUTPUT_TRACKING_DEVIATIONS}
 #: This project's extension of Sec V.B, not a reproduction (docs/output-tracking-extended.md has the measurements):
 #: the laws of Thm III.2 as printed (with the Lyapunov sign) on a design model that contains the thrust direction.
 EXTENDED_DEVIATIONS = (
-    _SHARED["adaptive-sign-lyapunov"],
+    replace(
+        _SHARED["adaptive-sign-lyapunov"],
+        justification=_SHARED["adaptive-sign-lyapunov"].justification.split(" Reverted alone")[0]
+        + " Reverted alone in this preset: |q| passes 50 rad/s at 11.36 s, in the climb.",
+    ),
     Deviation(
         name="design-thrust-coupled",
         summary="(11)-(13) designed on the hover linearization of (42)-(47) through (58), (62)-(64) (x'' = -g (theta - "
@@ -107,7 +113,7 @@ EXTENDED_DEVIATIONS = (
             "The paper's (12) treats u_outer,1 as a force along X; through (58) it only turns the thrust, and the "
             "paper's LQR closes that loop unstably at hover (+5.65 +- 9.41i). On the linearization itself, A~_ref is "
             "the loop at hover (measured: the loop's Jacobian has A~_ref's spectrum to 1e-4). Reverted alone (the "
-            "paper's model, y and start as the reproduction preset): the bound is left at ... s."
+            "paper's (12) with the rest of this preset): |q| passes 50 rad/s at 0.002 s."
         ),
         literal={"controller.design_model": "paper"},
         value={"controller.design_model": "thrust-coupled"},
@@ -119,7 +125,7 @@ EXTENDED_DEVIATIONS = (
             "On the coupled model the Appendix's weights give a reference model that pitches 2.1 rad for the 13 m step "
             "of (67) and a spectrum from -15.7 to -0.35, so that Thm III.2's rate condition needs |K~_e| ~ 1e4. The "
             "symmetric root locus gives weights for (s + 2)^n per chain: spectrum in [-2.43, -1.64], 27 deg of pitch, "
-            "27 N. Reverted alone: ..."
+            "27 N. Reverted alone: the bound is left at 30.07 s, at the 13 m step of x_user."
         ),
         literal={f"controller.{k}": _PAPER[k] for k in _Q_LQR + _R_LQR},
         value={f"controller.{k}": float(v) for k, v in zip(_Q_LQR + _R_LQR, (*_Q_CHAIN, *_R_CHAIN), strict=True)},
@@ -132,7 +138,9 @@ EXTENDED_DEVIATIONS = (
             "The Appendix's A~_transient is not reachable from A~_ref ((36) has no solution, residual 0.73): the "
             "least-squares K~_e is the target of (40) but not the transient model. The shifted LQR gives every "
             "eigenvalue Re < -1.1 |Re lambda_min(A~_ref)|, so (36) holds exactly and Re lambda_max(A~_transient) < "
-            "Re lambda_min(A~_ref) by construction. Reverted alone: ..."
+            "Re lambda_min(A~_ref) by construction. Reverted alone (the Appendix's A~_transient on the coupled design: "
+            "(36) residual 0.59, least-squares K~_e up to 2e5 reaching only Re lambda_max = 0): it completes 0-95 s "
+            "with the bound held, outside Thm III.2's hypotheses, with 94 N of peak thrust (here 27 N)."
         ),
         literal={"controller.A_tilde_transient_source": "parameter"},
         value={"controller.A_tilde_transient_source": "shifted-lqr"},
@@ -148,7 +156,7 @@ EXTENDED_DEVIATIONS = (
             "B~ is up to 200 times the Appendix design's and the inner adaptation oscillates near 150 rad/s in forward "
             "flight (1e-3: bursts of M_y at 36 and 44 s, 1e-4: none). Q_y = 1e-6 I gives (16) at e~ = 0 1.7 times the "
             "rate of (39) (||P_y B~|| against ||P~_transient B~|| / kappa^2); it has no effect on MRAC-PP. Reverted "
-            "alone: ..."
+            "alone: the bound is left at 0.04 s."
         ),
         literal={k: 1.0 for k in _Q_TILDE_TRANSIENT + _Q_Y},
         value={**{k: 1.0e-4 for k in _Q_TILDE_TRANSIENT}, **{k: 1.0e-6 for k in _Q_Y}},

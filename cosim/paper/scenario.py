@@ -17,6 +17,13 @@ from ..core.errors import TailsitterError
 
 Value = float | str | int | bool
 PRESETS = ("literal", "reproduction", "extended")
+#: What the figures of an ``extended`` run say in their titles.
+EXTENDED_TITLE_NOTE = "preset extended (this project's extension, not a reproduction)"
+
+
+def title_note(preset: str | None) -> str:
+    """The note figure titles carry for a preset: only the ``extended`` preset is marked."""
+    return EXTENDED_TITLE_NOTE if preset == "extended" else ""
 
 
 @dataclass(frozen=True)
