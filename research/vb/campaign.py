@@ -65,15 +65,7 @@ def main(argv: list[str]) -> None:
     out.mkdir(exist_ok=True)
     keep = [
         "plant.x",
-        "plant.z",
-        "plant.theta",
-        "controller.theta_cmd",
-        "controller.eMe",
-        "controller.F_X",
-        "controller.F_Z",
-        "controller.M_y",
-        "allocator.T_upper",
-        "allocator.T_lower",
+        *runner.LAST_SECONDS_COLUMNS,
         "controller.x_ref",
         "controller.z_ref",
         "controller.theta_ref",
