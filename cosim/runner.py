@@ -17,6 +17,7 @@ from .core.stops import StopRules
 from .core.system import System, fmu_filename
 from .loop.disturbances import Disturbances
 from .loop.systems import NO_DISTURBANCES, closed_loop, load, with_disturbances
+from .paper.scenario import title_note
 
 DEFAULT_OPEN_LOOP_STOP = 10.0
 DEFAULT_OPEN_LOOP_STEP = 0.01
@@ -238,8 +239,12 @@ def run_metrics(run: Run, results: Results) -> dict:
     return metrics
 
 
-def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out: Path) -> list[Path]:
+def scenario_figures(
+    scenario: scenarios.Scenario, runs: dict[str, Results], out: Path, preset: str | None = None
+) -> list[Path]:
     """The scenario's figures of the paper for labelled runs, and the last seconds of each run that stopped.
+
+    The titles of an ``extended`` run say it is this project's extension (:func:`~cosim.paper.scenario.title_note`).
 
     The end of a stopped run goes to ``last_seconds.png`` (one run) or ``last_seconds_<label>.png``.
     """
@@ -248,7 +253,7 @@ def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out
     if scenario.figures == "state-tracking":
         paths = figs.write_state_tracking_figures(runs, out)
     else:
-        paths = figs.write_output_tracking_figures(runs, out)
+        paths = figs.write_output_tracking_figures(runs, out, title_note(preset))
     for label, res in runs.items():
         if res.completed:
             continue
@@ -280,7 +285,7 @@ def execute(
     )
     metrics = run_metrics(run, results)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    figures = scenario_figures(run.scenario, {run.law or run.label: results}, out) if run.scenario else []
+    figures = scenario_figures(run.scenario, {run.law or run.label: results}, out, run.preset) if run.scenario else []
     end = "completed" if results.completed else f"stopped: {results.stop_reason}"
     parts = [f"{run.label}: {end}; t_end = {results.time[-1]:g} s; wall {results.wall_time_s:.2f} s"]
     for key in ("L2_error", "Linf_error", "bound_ratio_max"):
