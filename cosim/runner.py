@@ -229,17 +229,18 @@ def run_metrics(run: Run, results: Results) -> dict:
     return metrics
 
 
-def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out: Path) -> list[Path]:
+def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out: Path, note: str = "") -> list[Path]:
     """The scenario's figures of the paper for labelled runs, and the last seconds of each run that stopped.
 
-    The end of a stopped run goes to ``last_seconds.png`` (one run) or ``last_seconds_<label>.png``.
+    The end of a stopped run goes to ``last_seconds.png`` (one run) or ``last_seconds_<label>.png``. ``note``
+    goes into every paper figure's title (e.g. :meth:`~cosim.paper.scenario.Scenario.step_note`).
     """
     from .paper import figures as figs
 
     if scenario.figures == "state-tracking":
-        paths = figs.write_state_tracking_figures(runs, out)
+        paths = figs.write_state_tracking_figures(runs, out, note=note)
     else:
-        paths = figs.write_output_tracking_figures(runs, out)
+        paths = figs.write_output_tracking_figures(runs, out, note=note)
     for label, res in runs.items():
         if res.completed:
             continue

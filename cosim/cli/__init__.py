@@ -64,6 +64,12 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="run every law of a scenario and compare them with the paper")
     p.add_argument("--scenario", default="state-tracking", help="state-tracking (Sec V.A) or output-tracking (V.B)")
     p.add_argument("--laws", nargs="*", help="laws to compare (default: the scenario's)")
+    p.add_argument(
+        "--sampled-data",
+        action="store_true",
+        help="run at the scenario's autopilot step (state-tracking: 5 ms, a 200 Hz sampled-data autopilot) "
+        "instead of its converged compare step (docs/step-convergence.md)",
+    )
     add_run_options(p, out="results/compare")
     p.set_defaults(func=c.cmd_compare)
 

@@ -118,6 +118,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     sc = scenarios.get(args.scenario)
     sets = assignments(args.set, "--set", "plant.m=2.5")
+    if args.sampled_data and args.step is not None:
+        raise TailsitterError("--sampled-data sets the step: drop --step, or drop --sampled-data")
+    step = args.step if args.step is not None else (sc.step if args.sampled_data else sc.converged_step)
     runs = {
         law: runner.prepare(
             scenario=sc.name,
@@ -125,7 +128,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             preset=args.preset,
             sets=sets,
             stop_time=args.stop_time,
-            step=args.step,
+            step=step,
             without=tuple(args.without),
             controller=args.controller,
             diagnostic=args.diagnostic,

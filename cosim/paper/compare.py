@@ -9,6 +9,7 @@ from pathlib import Path
 from ..core.results import Results
 from ..runner import Run, run_metrics, scenario_figures
 from .metrics import PAPER_NUMBERS, TOUCHDOWN_TOLERANCE, metrics_table
+from .scenario import Scenario
 
 #: Sec V.A claims, each checked on the two state-tracking runs.
 STATE_TRACKING_CLAIMS = (
@@ -136,6 +137,22 @@ def output_tracking_claims(mrac: dict, pp: dict) -> list[Claim]:
     return claims
 
 
+def _step_line(scenario: Scenario, h: float) -> str:
+    """What the step of the runs makes of them: the converged comparison, or a sampled-data autopilot."""
+    converged = scenario.converged_step
+    if scenario.step_note(h):
+        return (
+            f"**Sampled-data autopilot at {1.0 / h:.4g} Hz**: the controller samples and holds every {h * 1000:g} ms, "
+            f"coarser than the {converged * 1000:g} ms at which the metrics agree with a 10x smaller step within "
+            "1 % (docs/step-convergence.md); its numbers are those of this sampled-data loop, not of the paper's "
+            "continuous-time system."
+        )
+    return (
+        f"Step {h * 1000:g} ms: at or below the {converged * 1000:g} ms at which the metrics agree with a 10x "
+        "smaller step within 1 % (docs/step-convergence.md): the converged comparison."
+    )
+
+
 def paper_rows(section: str) -> dict[str, dict]:
     """The paper's numbers for a section (``V.A`` or ``V.B``), keyed as the metrics table expects."""
     return {k: v for k, v in PAPER_NUMBERS.items() if section in k}
@@ -154,16 +171,19 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
     any_run = next(iter(runs.values()))
     scenario = any_run.scenario
     assert scenario is not None
-    figs = scenario_figures(scenario, {law.upper(): res for law, res in results.items()}, out)
+    note = scenario.step_note(any_run.step)
+    figs = scenario_figures(scenario, {law.upper(): res for law, res in results.items()}, out, note)
     title = f"# {scenario.name} (paper Sec. {scenario.section}), preset {any_run.preset}"
     if any_run.diagnostic is not None:
         title += f", diagnostic {any_run.diagnostic.name}"
+    if note:
+        title += f": {note}"
     lines = [title, ""]
     if any_run.diagnostic is not None:
         d = any_run.diagnostic
         lines += [f"**Diagnostic `{d.name}`, not a vehicle**: {d.summary}. {d.justification}", ""]
     lines.append(f"Communication step {any_run.step} s, stop time {any_run.stop_time} s.")
-    lines.append("")
+    lines += ["", _step_line(scenario, any_run.step), ""]
     table_rows = {law.upper(): m for law, m in metrics.items()}
     lines.append(metrics_table(table_rows, paper_rows(scenario.section)))
     lines.append("")

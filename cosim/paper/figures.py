@@ -48,8 +48,10 @@ from .plotting import (
 RunsLike = Results | Runs
 
 
-def _title(fig_no: int, what: str) -> str:
-    return f"Paper Fig. {fig_no}: {what}"
+def _title(fig_no: int, what: str, note: str = "") -> str:
+    """The title of a paper figure; ``note`` says what the runs are when not the paper's continuous-time system
+    (e.g. "a 200 Hz sampled-data autopilot", :meth:`~cosim.paper.scenario.Scenario.step_note`)."""
+    return f"Paper Fig. {fig_no}: {what}" + (f" ({note})" if note else "")
 
 
 # --- Fig. 6 / 11: trajectory against time -----------------------------------------------------
@@ -74,9 +76,9 @@ def trajectory_panels() -> tuple[Panel, ...]:
     )
 
 
-def trajectory(runs: RunsLike, path: Path | str, fig_no: int = 6) -> Path | None:
+def trajectory(runs: RunsLike, path: Path | str, fig_no: int = 6, note: str = "") -> Path | None:
     """Fig. 6 (state tracking) or 11 (output tracking): x(t) and -z(t) with the reference."""
-    return save(time_figure(runs, trajectory_panels(), _title(fig_no, "Trajectory and reference")), path)
+    return save(time_figure(runs, trajectory_panels(), _title(fig_no, "Trajectory and reference", note)), path)
 
 
 # --- Fig. 7 / 12: path -------------------------------------------------------------------------
@@ -134,15 +136,17 @@ def path_figure(runs: RunsLike, title: str, zoom_from: float | None = None) -> F
     return fig
 
 
-def flight_path(runs: RunsLike, path: Path | str, fig_no: int = 7, zoom_from: float | None = None) -> Path | None:
+def flight_path(
+    runs: RunsLike, path: Path | str, fig_no: int = 7, zoom_from: float | None = None, note: str = ""
+) -> Path | None:
     """Fig. 7 (state tracking) or 12 (output tracking): the path, with a zoom on the landing."""
-    return save(path_figure(runs, _title(fig_no, "Path and reference path"), zoom_from), path)
+    return save(path_figure(runs, _title(fig_no, "Path and reference path", note), zoom_from), path)
 
 
 # --- Fig. 8 / 13: pitch ------------------------------------------------------------------------
 
 
-def pitch(runs: RunsLike, path: Path | str, fig_no: int = 8) -> Path | None:
+def pitch(runs: RunsLike, path: Path | str, fig_no: int = 8, note: str = "") -> Path | None:
     """Fig. 8 or 13: pitch angle theta and command pitch angle theta_cmd (58), in degrees."""
     panel = Panel(
         (
@@ -152,7 +156,7 @@ def pitch(runs: RunsLike, path: Path | str, fig_no: int = 8) -> Path | None:
         "pitch angle",
         "deg",
     )
-    return save(time_figure(runs, [panel], _title(fig_no, "Pitch angle and command pitch angle")), path)
+    return save(time_figure(runs, [panel], _title(fig_no, "Pitch angle and command pitch angle", note)), path)
 
 
 # --- Fig. 9 / 14: weighted error against its bound ---------------------------------------------
@@ -178,17 +182,17 @@ def weighted_error_panels(split_bounds: tuple[float, float] | None = None) -> tu
 
 
 def weighted_error(
-    runs: RunsLike, path: Path | str, fig_no: int = 9, split_bounds: tuple[float, float] | None = None
+    runs: RunsLike, path: Path | str, fig_no: int = 9, split_bounds: tuple[float, float] | None = None, note: str = ""
 ) -> Path | None:
     """Fig. 9: weighted norm of the tracking error and its bound (66), log scale."""
     panels = weighted_error_panels(split_bounds)
-    return save(time_figure(runs, panels, _title(fig_no, "Weighted tracking error and its bound")), path)
+    return save(time_figure(runs, panels, _title(fig_no, "Weighted tracking error and its bound", note)), path)
 
 
-def weighted_error_output(runs: RunsLike, path: Path | str, fig_no: int = 14) -> Path | None:
+def weighted_error_output(runs: RunsLike, path: Path | str, fig_no: int = 14, note: str = "") -> Path | None:
     """Fig. 14: e~^T M~ e~ against kappa^2 (68), log scale."""
     panel = Panel((Series(EME, "e~^T M~ e~"), Series(EME_BOUND, "kappa^2", "--")), "e~^T M~ e~", "1", log=True)
-    return save(time_figure(runs, [panel], _title(fig_no, "Weighted augmented tracking error and kappa^2")), path)
+    return save(time_figure(runs, [panel], _title(fig_no, "Weighted augmented tracking error and kappa^2", note)), path)
 
 
 # --- Fig. 10 / 15: control inputs; Fig. 16: aerodynamics ---------------------------------------
@@ -202,7 +206,7 @@ def _two(a: str, b: str, label_a: str, label_b: str, ylabel: str, unit: str) -> 
     return Panel((Series(a, label_a), Series(b, label_b, "--")), ylabel, unit)
 
 
-def control_inputs(runs: RunsLike, path: Path | str, fig_no: int = 10) -> Path | None:
+def control_inputs(runs: RunsLike, path: Path | str, fig_no: int = 10, note: str = "") -> Path | None:
     """Fig. 10: u_outer,1, u_outer,2, u_inner; then F_X, F_Z (55), M_y and the thrusts T_upper, T_lower."""
     panels = (
         _one("controller.u_outer_1", "u_outer,1", "N"),
@@ -212,10 +216,10 @@ def control_inputs(runs: RunsLike, path: Path | str, fig_no: int = 10) -> Path |
         _one("controller.M_y", "M_y", "N.m"),
         _two("allocator.T_upper", "allocator.T_lower", "T_upper", "T_lower", "propeller thrust", "N"),
     )
-    return save(time_figure(runs, panels, _title(fig_no, "Control inputs")), path)
+    return save(time_figure(runs, panels, _title(fig_no, "Control inputs", note)), path)
 
 
-def control_inputs_output(runs: RunsLike, path: Path | str, fig_no: int = 15) -> Path | None:
+def control_inputs_output(runs: RunsLike, path: Path | str, fig_no: int = 15, note: str = "") -> Path | None:
     """Fig. 15: u_outer,1, u_outer,2, u_inner, the thrust force T_hat (58) and its moment M_y (62)."""
     panels = (
         _one("controller.u_outer_1", "u_outer,1", "N"),
@@ -224,17 +228,17 @@ def control_inputs_output(runs: RunsLike, path: Path | str, fig_no: int = 15) ->
         _one("allocator.T_hat", "T_hat", "N"),
         _one("controller.M_y", "M_y", "N.m"),
     )
-    return save(time_figure(runs, panels, _title(fig_no, "Control inputs, thrust and its moment")), path)
+    return save(time_figure(runs, panels, _title(fig_no, "Control inputs, thrust and its moment", note)), path)
 
 
-def aerodynamics(runs: RunsLike, path: Path | str, fig_no: int = 16) -> Path | None:
+def aerodynamics(runs: RunsLike, path: Path | str, fig_no: int = 16, note: str = "") -> Path | None:
     """Fig. 16: lift L, drag D and aerodynamic moment M of the plant against the estimates."""
     panels = (
         _two("plant.L", "controller.L_hat", "L", "L_hat", "lift", "N"),
         _two("plant.D", "controller.D_hat", "D", "D_hat", "drag", "N"),
         _two("plant.M_a", "controller.M_hat", "M", "M_hat", "aerodynamic moment", "N.m"),
     )
-    return save(time_figure(runs, panels, _title(fig_no, "Aerodynamic forces, moment and estimates")), path)
+    return save(time_figure(runs, panels, _title(fig_no, "Aerodynamic forces, moment and estimates", note)), path)
 
 
 # --- End of a run ------------------------------------------------------------------------------
@@ -289,32 +293,34 @@ def _written(paths: Sequence[Path | None]) -> list[Path]:
 
 
 def write_state_tracking_figures(
-    runs: RunsLike, out_dir: Path | str, split_bounds: tuple[float, float] | None = None
+    runs: RunsLike, out_dir: Path | str, split_bounds: tuple[float, float] | None = None, note: str = ""
 ) -> list[Path]:
-    """Fig. 6-10 (Sec. V.A) into ``out_dir`` as ``fig06_trajectory.png`` ... ``fig10_inputs.png``."""
+    """Fig. 6-10 (Sec. V.A) into ``out_dir`` as ``fig06_trajectory.png`` ... ``fig10_inputs.png`` (``note``
+    appended to every title)."""
     d = Path(out_dir)
     return _written(
         [
-            trajectory(runs, d / "fig06_trajectory.png", 6),
-            flight_path(runs, d / "fig07_path.png", 7),
-            pitch(runs, d / "fig08_pitch.png", 8),
-            weighted_error(runs, d / "fig09_weighted_error.png", 9, split_bounds),
-            control_inputs(runs, d / "fig10_inputs.png", 10),
+            trajectory(runs, d / "fig06_trajectory.png", 6, note),
+            flight_path(runs, d / "fig07_path.png", 7, note=note),
+            pitch(runs, d / "fig08_pitch.png", 8, note),
+            weighted_error(runs, d / "fig09_weighted_error.png", 9, split_bounds, note),
+            control_inputs(runs, d / "fig10_inputs.png", 10, note),
         ]
     )
 
 
-def write_output_tracking_figures(runs: RunsLike, out_dir: Path | str) -> list[Path]:
-    """Fig. 11-16 (Sec. V.B) into ``out_dir`` as ``fig11_trajectory.png`` ... ``fig16_aero.png``."""
+def write_output_tracking_figures(runs: RunsLike, out_dir: Path | str, note: str = "") -> list[Path]:
+    """Fig. 11-16 (Sec. V.B) into ``out_dir`` as ``fig11_trajectory.png`` ... ``fig16_aero.png`` (``note``
+    appended to every title)."""
     d = Path(out_dir)
     return _written(
         [
-            trajectory(runs, d / "fig11_trajectory.png", 11),
-            flight_path(runs, d / "fig12_path.png", 12),
-            pitch(runs, d / "fig13_pitch.png", 13),
-            weighted_error_output(runs, d / "fig14_weighted_error.png", 14),
-            control_inputs_output(runs, d / "fig15_inputs.png", 15),
-            aerodynamics(runs, d / "fig16_aero.png", 16),
+            trajectory(runs, d / "fig11_trajectory.png", 11, note),
+            flight_path(runs, d / "fig12_path.png", 12, note=note),
+            pitch(runs, d / "fig13_pitch.png", 13, note),
+            weighted_error_output(runs, d / "fig14_weighted_error.png", 14, note),
+            control_inputs_output(runs, d / "fig15_inputs.png", 15, note),
+            aerodynamics(runs, d / "fig16_aero.png", 16, note),
         ]
     )
 

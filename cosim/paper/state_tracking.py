@@ -72,6 +72,7 @@ STATE_TRACKING = Scenario(
     section="V.A",
     stop_time=50.0,
     step=0.005,  # the reproduction preset holds its bound up to 0.02 s and fails at 0.04 s: 4x margin
+    compare_step=0.001,  # docs/step-convergence.md
     laws=("mrac", "mrac-pp"),
     base={},
     deviations=STATE_TRACKING_DEVIATIONS,
