@@ -39,7 +39,9 @@ TOLERANCE = 0.01
 #: Agreement of the lowest altitude after take-off [m] (1 cm: the altitude is ~0 at the landing).
 ALTITUDE_TOLERANCE = 0.01
 #: Metrics of the table, as ``compare`` reports them (the stop time only for a run that stopped).
-METRICS = ("bound_ratio_max", "L2_error", "Linf_error", "peak_thrust", "min_altitude", "stop_time")
+METRICS = (
+    "bound_ratio_max", "L2_error", "Linf_error", "peak_thrust", "min_altitude", "first_violation_time", "stop_time",
+)  # fmt: skip
 ABSOLUTE = {"min_altitude": ALTITUDE_TOLERANCE}
 
 
@@ -53,6 +55,9 @@ class Case:
     diagnostic: str | None = None
     #: Flight time [s] to expect (for ordering by cost): a run that stops early costs less.
     expected_time: float = 50.0
+    #: The metrics that decide convergence: all of them, or only the times for a run that diverges (the norms
+    #: of a run that blows up to 1e77 compare nothing).
+    judged: tuple[str, ...] = METRICS
 
     @property
     def title(self) -> str:
@@ -62,7 +67,7 @@ class Case:
 
 CASES = (
     Case("va-pp", "state-tracking", "mrac-pp", expected_time=50.0),
-    Case("va-mrac", "state-tracking", "mrac", expected_time=4.0),
+    Case("va-mrac", "state-tracking", "mrac", expected_time=4.0, judged=("first_violation_time", "stop_time")),
     Case("vb-pp", "output-tracking", "mrac-pp-output", expected_time=12.0),
     Case("vb-ideal", "output-tracking", "mrac-pp-output", "ideal-actuation", expected_time=95.0),
 )
@@ -123,17 +128,30 @@ def _fmt(x: object) -> str:
     return "-" if x is None else (f"{x:.4g}" if isinstance(x, float) else str(x))
 
 
-def difference(key: str, coarse: float | None, fine: float | None) -> tuple[float | None, bool | None]:
-    """(relative or, for the altitude, absolute difference; agrees?) of a metric at h against h/10."""
+def difference(key: str, coarse: float | None, fine: float | None) -> tuple[float | None, bool]:
+    """(signed relative difference (m(h) - m(h/10)) / |m(h/10)| or, for the altitude, m(h) - m(h/10) [m];
+    agrees?) of a metric at h against h/10."""
     if coarse is None and fine is None:
         return None, True
     if coarse is None or fine is None:
         return None, False  # one run stopped, the other did not
     if key in ABSOLUTE:
-        d = abs(coarse - fine)
-        return d, d <= ABSOLUTE[key]
-    d = abs(coarse - fine) / abs(fine) if fine != 0 else (0.0 if coarse == 0 else math.inf)
-    return d, d <= TOLERANCE
+        d = coarse - fine
+        return d, abs(d) <= ABSOLUTE[key]
+    d = (coarse - fine) / abs(fine) if fine != 0 else (0.0 if coarse == 0 else math.inf)
+    return d, abs(d) <= TOLERANCE
+
+
+def worst(case: Case, coarse: dict, fine: dict) -> float:
+    """The largest relative difference of the judged metrics (the altitude in units of its tolerance)."""
+    out = 0.0
+    for key in case.judged:
+        d, ok = difference(key, coarse.get(key), fine.get(key))
+        if d is None:
+            out = out if ok else math.inf
+        else:
+            out = max(out, abs(d) * (TOLERANCE / ABSOLUTE[key] if key in ABSOLUTE else 1.0))
+    return out
 
 
 def load(cache: Path, case: Case, h: float) -> dict | None:
@@ -145,9 +163,9 @@ def table(cache: Path, steps: tuple[float, ...]) -> tuple[str, dict[str, float |
     """The markdown table of every cached pair, and the step chosen per case (None if none converged)."""
     lines = []
     chosen: dict[str, float | None] = {}
-    head = "| h | " + " | ".join(METRICS) + " | agrees with h/10 (1 %) |"
+    head = "| h | " + " | ".join(METRICS) + " | agrees with h/10 (1 %) | largest difference to h/2 or h/2.5 |"
     for case in CASES:
-        lines += [f"### {case.title}", "", head, "|" + "---|" * (len(METRICS) + 2)]
+        lines += [f"### {case.title}", "", head, "|" + "---|" * (len(METRICS) + 3)]
         chosen[case.key] = None
         for h in sorted(set(steps) | {round(s / 10, 9) for s in steps}, reverse=True):
             m = load(cache, case, h)
@@ -158,11 +176,11 @@ def table(cache: Path, steps: tuple[float, ...]) -> tuple[str, dict[str, float |
             agree_all = fine is not None
             for key in METRICS:
                 cell = _fmt(m.get(key))
-                if fine is not None:
+                if fine is not None and key in case.judged:
                     d, ok = difference(key, m.get(key), fine.get(key))
                     agree_all = agree_all and bool(ok)
                     if d is not None:
-                        cell += f" ({d * 1000:.2g} mm)" if key in ABSOLUTE else f" ({100 * d:+.2g} %)"
+                        cell += f" ({d * 1000:+.2g} mm)" if key in ABSOLUTE else f" ({100 * d:+.2g} %)"
                     elif not ok:
                         cell += " (only one stopped)"
                 cells.append(cell)
@@ -170,11 +188,16 @@ def table(cache: Path, steps: tuple[float, ...]) -> tuple[str, dict[str, float |
                 verdict = "yes" if agree_all else "no"
                 if agree_all and (chosen[case.key] is None or h > chosen[case.key]):
                     chosen[case.key] = h
-            lines.append(f"| {_name(h)} | " + " | ".join(cells) + f" | {verdict} |")
+            half = next((x for r in (2, 2.5) if (x := load(cache, case, round(h / r, 9))) is not None), None)
+            near = "" if half is None else f"{100 * worst(case, m, half):.2g} %"
+            lines.append(f"| {_name(h)} | " + " | ".join(cells) + f" | {verdict} | {near} |")
         lines += ["", f"Largest step that agrees with a 10x smaller step: {_chosen(chosen[case.key])}", ""]
     lines.append(
-        "Differences in brackets: relative to the run at h/10 (signed, (m(h) - m(h/10)) / |m(h/10)| in %), "
-        f"the lowest altitude in mm (agrees within {ALTITUDE_TOLERANCE * 1000:g} mm)."
+        "Only the times are judged for classical MRAC (it diverges: its norms are those of a blow-up). "
+        "Differences in brackets: to the run at h/10, (m(h) - m(h/10)) / |m(h/10)| in %, the lowest altitude "
+        f"m(h) - m(h/10) in mm (agrees within {ALTITUDE_TOLERANCE * 1000:g} mm). Last column: the largest relative "
+        "difference of the judged metrics to the next smaller step measured (h/2 or h/2.5; the altitude in units "
+        "of its tolerance, scaled to 1 %)."
     )
     return "\n".join(lines) + "\n", chosen
 
