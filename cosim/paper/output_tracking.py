@@ -98,6 +98,7 @@ OUTPUT_TRACKING = Scenario(
     section="V.B",
     stop_time=95.0,
     step=0.001,
+    compare_step=0.001,  # docs/step-convergence.md
     laws=("mrac-output", "mrac-pp-output"),
     base={**TABLE_2_PLANT, "reference.trajectory": "output-tracking"},
     deviations=OUTPUT_TRACKING_DEVIATIONS,
