@@ -55,8 +55,8 @@ class Case:
     diagnostic: str | None = None
     #: Flight time [s] to expect (for ordering by cost): a run that stops early costs less.
     expected_time: float = 50.0
-    #: The metrics that decide convergence: all of them, or only the times for a run that diverges (the norms
-    #: of a run that blows up to 1e77 compare nothing).
+    #: The metrics that decide convergence: all of them, or only the times for a run that ends in a divergence
+    #: (classical MRAC's norms reach 1e77; the V.B preset's are dominated by its last steps before the stop).
     judged: tuple[str, ...] = METRICS
 
     @property
@@ -68,7 +68,9 @@ class Case:
 CASES = (
     Case("va-pp", "state-tracking", "mrac-pp", expected_time=50.0),
     Case("va-mrac", "state-tracking", "mrac", expected_time=4.0, judged=("first_violation_time", "stop_time")),
-    Case("vb-pp", "output-tracking", "mrac-pp-output", expected_time=12.0),
+    Case(
+        "vb-pp", "output-tracking", "mrac-pp-output", expected_time=12.0, judged=("first_violation_time", "stop_time")
+    ),
     Case("vb-ideal", "output-tracking", "mrac-pp-output", "ideal-actuation", expected_time=95.0),
 )
 
@@ -193,7 +195,8 @@ def table(cache: Path, steps: tuple[float, ...]) -> tuple[str, dict[str, float |
             lines.append(f"| {_name(h)} | " + " | ".join(cells) + f" | {verdict} | {near} |")
         lines += ["", f"Largest step that agrees with a 10x smaller step: {_chosen(chosen[case.key])}", ""]
     lines.append(
-        "Only the times are judged for classical MRAC (it diverges: its norms are those of a blow-up). "
+        "Only the times are judged for the runs that end in a divergence (classical MRAC, the V.B preset): their "
+        "norms, peak and ratio are those of the blow-up before the stop. "
         "Differences in brackets: to the run at h/10, (m(h) - m(h/10)) / |m(h/10)| in %, the lowest altitude "
         f"m(h) - m(h/10) in mm (agrees within {ALTITUDE_TOLERANCE * 1000:g} mm). Last column: the largest relative "
         "difference of the judged metrics to the next smaller step measured (h/2 or h/2.5; the altitude in units "
