@@ -143,13 +143,13 @@ def _step_line(scenario: Scenario, h: float) -> str:
     if scenario.step_note(h):
         return (
             f"**Sampled-data autopilot at {1.0 / h:.4g} Hz**: the controller samples and holds every {h * 1000:g} ms, "
-            f"coarser than the {converged * 1000:g} ms at which the metrics agree with a 10x smaller step within "
-            "1 % (docs/step-convergence.md); its numbers are those of this sampled-data loop, not of the paper's "
-            "continuous-time system."
+            f"coarser than the scenario's compare step, {converged * 1000:g} ms (docs/step-convergence.md); its "
+            "numbers are those of this sampled-data loop, not of the paper's continuous-time system."
         )
     return (
-        f"Step {h * 1000:g} ms: at or below the {converged * 1000:g} ms at which the metrics agree with a 10x "
-        "smaller step within 1 % (docs/step-convergence.md): the converged comparison."
+        f"Step {h * 1000:g} ms: at or below the scenario's compare step, {converged * 1000:g} ms, chosen from the "
+        "step-convergence table (docs/step-convergence.md says which metrics agree there with a 10x smaller step "
+        "within 1 % and which do not)."
     )
 
 
