@@ -71,8 +71,8 @@ class Scenario:
     diagnostics: tuple[Diagnostic, ...] = field(default=())
     #: Default runaway limits |column| <= limit (the master stops there); ``--max-abs`` adds or overrides.
     limits: dict[str, float] = field(default_factory=dict)
-    #: The step ``compare`` uses by default: the largest step whose compare metrics agree with a 10x smaller
-    #: step within 1 % (docs/step-convergence.md, scripts/step_convergence.py). None: ``step``.
+    #: The step ``compare`` uses by default, chosen from the step-convergence table (docs/step-convergence.md,
+    #: scripts/step_convergence.py: which metrics agree there with a 10x smaller step within 1 %). None: ``step``.
     compare_step: float | None = None
 
     @property
@@ -83,12 +83,12 @@ class Scenario:
     def step_note(self, h: float) -> str:
         """What a run at step ``h`` is, for reports and figure titles: "" at or below the converged step.
 
-        Above it, the zero-order-hold loop at rate 1/h is a sampled-data autopilot whose metrics differ from the
-        continuous-time system of the paper by more than 1 % (docs/step-convergence.md).
+        Above it, the zero-order-hold loop at rate 1/h is a sampled-data autopilot whose metrics are those of that
+        digital loop, not of the paper's continuous-time system (docs/step-convergence.md).
         """
         if h <= self.converged_step * (1.0 + 1e-9):
             return ""
-        return f"a {1.0 / h:.4g} Hz sampled-data autopilot, not the converged {self.converged_step * 1000:g} ms step"
+        return f"a {1.0 / h:.4g} Hz sampled-data autopilot, not the {self.converged_step * 1000:g} ms compare step"
 
     def diagnostic(self, name: str) -> Diagnostic:
         """A diagnostic by name; a one-line error listing the scenario's."""
