@@ -239,21 +239,28 @@ def run_metrics(run: Run, results: Results) -> dict:
     return metrics
 
 
-def scenario_figures(
-    scenario: scenarios.Scenario, runs: dict[str, Results], out: Path, preset: str | None = None
-) -> list[Path]:
+def figure_note(run: Run) -> str:
+    """What a scenario run's figure titles say it is when not the paper's continuous-time system: an ``extended``
+    run (:func:`~cosim.paper.scenario.title_note`), a sampled-data step
+    (:meth:`~cosim.paper.scenario.Scenario.step_note`)."""
+    notes = (title_note(run.preset), run.scenario.step_note(run.step) if run.scenario else "")
+    return ", ".join(n for n in notes if n)
+
+
+def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out: Path, note: str = "") -> list[Path]:
     """The scenario's figures of the paper for labelled runs, and the last seconds of each run that stopped.
 
-    The titles of an ``extended`` run say it is this project's extension (:func:`~cosim.paper.scenario.title_note`).
-
-    The end of a stopped run goes to ``last_seconds.png`` (one run) or ``last_seconds_<label>.png``.
+    The end of a stopped run goes to ``last_seconds.png`` (one run) or ``last_seconds_<label>.png``. ``note``
+    goes into every paper figure's title: what the runs are when not the paper's continuous-time system (an
+    ``extended`` run, :func:`~cosim.paper.scenario.title_note`; a sampled-data step,
+    :meth:`~cosim.paper.scenario.Scenario.step_note`).
     """
     from .paper import figures as figs
 
     if scenario.figures == "state-tracking":
-        paths = figs.write_state_tracking_figures(runs, out)
+        paths = figs.write_state_tracking_figures(runs, out, note=note)
     else:
-        paths = figs.write_output_tracking_figures(runs, out, title_note(preset))
+        paths = figs.write_output_tracking_figures(runs, out, note=note)
     for label, res in runs.items():
         if res.completed:
             continue
@@ -285,7 +292,9 @@ def execute(
     )
     metrics = run_metrics(run, results)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    figures = scenario_figures(run.scenario, {run.law or run.label: results}, out, run.preset) if run.scenario else []
+    figures = (
+        scenario_figures(run.scenario, {run.law or run.label: results}, out, figure_note(run)) if run.scenario else []
+    )
     end = "completed" if results.completed else f"stopped: {results.stop_reason}"
     parts = [f"{run.label}: {end}; t_end = {results.time[-1]:g} s; wall {results.wall_time_s:.2f} s"]
     for key in ("L2_error", "Linf_error", "bound_ratio_max"):

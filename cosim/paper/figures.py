@@ -49,7 +49,8 @@ RunsLike = Results | Runs
 
 
 def _title(fig_no: int, what: str, note: str = "") -> str:
-    """The title of the paper's Fig. ``fig_no``; ``note`` marks a run that is not the paper's (a preset of ours)."""
+    """The title of the paper's Fig. ``fig_no``; ``note`` marks runs that are not the paper's continuous-time
+    system: a preset of ours, or a sampled-data autopilot (:meth:`~cosim.paper.scenario.Scenario.step_note`)."""
     return f"Paper Fig. {fig_no}: {what}" if not note else f"Fig. {fig_no} as in the paper, {note}: {what}"
 
 
@@ -181,11 +182,11 @@ def weighted_error_panels(split_bounds: tuple[float, float] | None = None) -> tu
 
 
 def weighted_error(
-    runs: RunsLike, path: Path | str, fig_no: int = 9, split_bounds: tuple[float, float] | None = None
+    runs: RunsLike, path: Path | str, fig_no: int = 9, split_bounds: tuple[float, float] | None = None, note: str = ""
 ) -> Path | None:
     """Fig. 9: weighted norm of the tracking error and its bound (66), log scale."""
     panels = weighted_error_panels(split_bounds)
-    return save(time_figure(runs, panels, _title(fig_no, "Weighted tracking error and its bound")), path)
+    return save(time_figure(runs, panels, _title(fig_no, "Weighted tracking error and its bound", note)), path)
 
 
 def weighted_error_output(runs: RunsLike, path: Path | str, fig_no: int = 14, note: str = "") -> Path | None:
@@ -205,7 +206,7 @@ def _two(a: str, b: str, label_a: str, label_b: str, ylabel: str, unit: str) -> 
     return Panel((Series(a, label_a), Series(b, label_b, "--")), ylabel, unit)
 
 
-def control_inputs(runs: RunsLike, path: Path | str, fig_no: int = 10) -> Path | None:
+def control_inputs(runs: RunsLike, path: Path | str, fig_no: int = 10, note: str = "") -> Path | None:
     """Fig. 10: u_outer,1, u_outer,2, u_inner; then F_X, F_Z (55), M_y and the thrusts T_upper, T_lower."""
     panels = (
         _one("controller.u_outer_1", "u_outer,1", "N"),
@@ -215,7 +216,7 @@ def control_inputs(runs: RunsLike, path: Path | str, fig_no: int = 10) -> Path |
         _one("controller.M_y", "M_y", "N.m"),
         _two("allocator.T_upper", "allocator.T_lower", "T_upper", "T_lower", "propeller thrust", "N"),
     )
-    return save(time_figure(runs, panels, _title(fig_no, "Control inputs")), path)
+    return save(time_figure(runs, panels, _title(fig_no, "Control inputs", note)), path)
 
 
 def control_inputs_output(runs: RunsLike, path: Path | str, fig_no: int = 15, note: str = "") -> Path | None:
@@ -292,17 +293,18 @@ def _written(paths: Sequence[Path | None]) -> list[Path]:
 
 
 def write_state_tracking_figures(
-    runs: RunsLike, out_dir: Path | str, split_bounds: tuple[float, float] | None = None
+    runs: RunsLike, out_dir: Path | str, split_bounds: tuple[float, float] | None = None, note: str = ""
 ) -> list[Path]:
-    """Fig. 6-10 (Sec. V.A) into ``out_dir`` as ``fig06_trajectory.png`` ... ``fig10_inputs.png``."""
+    """Fig. 6-10 (Sec. V.A) into ``out_dir`` as ``fig06_trajectory.png`` ... ``fig10_inputs.png`` (``note``
+    appended to every title)."""
     d = Path(out_dir)
     return _written(
         [
-            trajectory(runs, d / "fig06_trajectory.png", 6),
-            flight_path(runs, d / "fig07_path.png", 7),
-            pitch(runs, d / "fig08_pitch.png", 8),
-            weighted_error(runs, d / "fig09_weighted_error.png", 9, split_bounds),
-            control_inputs(runs, d / "fig10_inputs.png", 10),
+            trajectory(runs, d / "fig06_trajectory.png", 6, note),
+            flight_path(runs, d / "fig07_path.png", 7, note=note),
+            pitch(runs, d / "fig08_pitch.png", 8, note),
+            weighted_error(runs, d / "fig09_weighted_error.png", 9, split_bounds, note),
+            control_inputs(runs, d / "fig10_inputs.png", 10, note),
         ]
     )
 

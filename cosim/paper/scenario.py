@@ -90,6 +90,25 @@ class Scenario:
             raise TailsitterError(f"scenario {self.name} has no extended preset (its presets: literal, reproduction)")
         return self.extensions if preset == "extended" else self.deviations
 
+    #: The step ``compare`` uses by default, chosen from the step-convergence table (docs/step-convergence.md,
+    #: scripts/step_convergence.py: which metrics agree there with a 10x smaller step within 1 %). None: ``step``.
+    compare_step: float | None = None
+
+    @property
+    def converged_step(self) -> float:
+        """The step of the converged comparison with the paper (``compare_step``, else ``step``)."""
+        return self.step if self.compare_step is None else self.compare_step
+
+    def step_note(self, h: float) -> str:
+        """What a run at step ``h`` is, for reports and figure titles: "" at or below the converged step.
+
+        Above it, the zero-order-hold loop at rate 1/h is a sampled-data autopilot whose metrics are those of that
+        digital loop, not of the paper's continuous-time system (docs/step-convergence.md).
+        """
+        if h <= self.converged_step * (1.0 + 1e-9):
+            return ""
+        return f"a {1.0 / h:.4g} Hz sampled-data autopilot, not the {self.converged_step * 1000:g} ms compare step"
+
     def diagnostic(self, name: str) -> Diagnostic:
         """A diagnostic by name; a one-line error listing the scenario's."""
         return self._named(self.diagnostics, name, "diagnostic")
