@@ -86,7 +86,7 @@ def test_each_deviation_reverted_alone_stops_the_flight_earlier(pp_run, deviatio
     assert r.time[-1] < t_preset - 0.5, (deviation, r.time[-1], r.stop_reason)
 
 
-@pytest.mark.slow
+@pytest.mark.long  # 95 000 steps, about 2 min: outside the 10 min suite (README, Tests)
 def test_ideal_actuation_diagnostic_holds_the_bound_over_95_s() -> None:
     """With F_X, F_Z, M_y applied as forces (no (62)-(64)), MRAC-PP completes (67) well inside its bound."""
     run = runner.prepare(scenario="output-tracking", law="mrac-pp-output", diagnostic="ideal-actuation")
