@@ -205,7 +205,7 @@ def _disturbances(r: _Reader, value: Any, path: tuple[str | int, ...]) -> dict[s
     for key in ("sensors", "motors"):
         if key in table and not isinstance(table[key], bool):
             raise r.error((*path, key), f"must be true or false, not {table[key]!r}")
-    return Disturbances.from_json(table, r.source).to_json()
+    return Disturbances(table.get("wind"), table.get("sensors", False), table.get("motors", False)).to_json()
 
 
 def parse_spec(data: dict[str, Any], source: str = "campaign.toml") -> CampaignSpec:
