@@ -120,6 +120,18 @@ def _limits(ax, kept: list[np.ndarray]) -> None:  # noqa: ANN001
     ax.set_ylim(lo - pad, hi + pad)
 
 
+def _completed_span(values: pd.Series, log: bool) -> tuple[float, float] | None:
+    """[min, max] of the finite (and, on a log axis, positive) values of the runs that completed; None if none."""
+    v = values.to_numpy(dtype=float)
+    v = v[np.isfinite(v) & ((v > 0) if log else True)]
+    if v.size == 0:
+        return None
+    lo, hi = float(v.min()), float(v.max())
+    if log and hi <= lo:
+        lo, hi = lo / 2.0, hi * 2.0
+    return lo, hi
+
+
 def ecdf_figure(rows: pd.DataFrame, laws: Sequence[str], out: Path, title: str) -> Path | None:
     """ECDF of each metric, one line per law (nominal value as a marker on the line)."""
     samples = rows[rows["sample_id"] != NOMINAL_ID]
@@ -130,7 +142,11 @@ def ecdf_figure(rows: pd.DataFrame, laws: Sequence[str], out: Path, title: str) 
     nrows = (len(metrics) + 1) // 2
     fig = new_figure(nrows, width=11.0, row_height=3.0)
     axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    completed = samples["completed"].astype(bool) if "completed" in samples else pd.Series(True, samples.index)
     for ax, (col, label, log) in zip(axes, metrics, strict=False):
+        span = _completed_span(samples.loc[completed, col], log)
+        if span is not None and col == "bound_ratio_max":  # the bound itself stays on the axis
+            span = (min(span[0], 1.0), max(span[1], 1.0))
         for i, law in enumerate(laws):
             x, f = ecdf(samples.loc[samples["law"] == law, col].tolist())
             if log:
@@ -138,8 +154,12 @@ def ecdf_figure(rows: pd.DataFrame, laws: Sequence[str], out: Path, title: str) 
                 x, f = x[keep], f[keep]
             if x.size == 0:
                 continue
+            text = f"{law} (n = {x.size}"
+            if span is not None:
+                beyond = int(np.count_nonzero((x < span[0]) | (x > span[1])))
+                text += f", {beyond} beyond the axis" if beyond else ""
             x, f = np.concatenate([x[:1], x]), np.concatenate([[0.0], f])
-            ax.step(x, f, where="post", color=f"C{i}", label=f"{law} (n = {x.size})")
+            ax.step(x, f, where="post", color=f"C{i}", label=text + ")")
             nom = rows.loc[(rows["law"] == law) & (rows["sample_id"] == NOMINAL_ID), col].dropna()
             if len(nom) and (not log or nom.iloc[0] > 0):
                 ax.axvline(float(nom.iloc[0]), color=f"C{i}", ls=":", lw=1)
@@ -147,6 +167,9 @@ def ecdf_figure(rows: pd.DataFrame, laws: Sequence[str], out: Path, title: str) 
             ax.axvline(1.0, color="k", lw=1.2, label="bound (ratio 1)")
         if log:
             ax.set_xscale("log")
+        if span is not None:  # the axis fits the completed runs; a diverged run's 1e100 would flatten them
+            pad = (span[1] / span[0]) ** 0.08 if log else 0.08 * (span[1] - span[0]) or 0.1 * max(abs(span[1]), 1.0)
+            ax.set_xlim(*((span[0] / pad, span[1] * pad) if log else (span[0] - pad, span[1] + pad)))
         ax.set_xlabel(label)
         ax.set_ylabel("fraction of samples <= x")
         ax.set_ylim(0, 1.02)
