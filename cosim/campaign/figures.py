@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import MaxNLocator
 
 from .kernel import DEG, new_figure, save
 from .sampling import NOMINAL_ID
@@ -203,6 +204,8 @@ def sensitivity_figure(rows: pd.DataFrame, law: str, parameters: Sequence[str], 
         if np.nanmin(y) > 0:
             ax.set_yscale("log")
         ax.set_ylabel("max e^T M e / bound", fontsize="small")
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4))  # I_y's 0.0725, 0.0750, ... ran together at 6 ticks
+        ax.tick_params(axis="x", labelsize="small")
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize="x-small", loc="best")
     for ax in axes[len(parameters) :]:
