@@ -130,7 +130,8 @@ def allocate(
         theta_max: Attitude error threshold [rad], in [0, pi/2).
         large_error_thrust: ``"moment-only"`` (literal (63)/(64)) or ``"full"`` (see module docstring).
     """
-    if not all(math.isfinite(v) for v in (F_X, F_Z, M_y, theta_cmd, theta)):
+    isfinite = math.isfinite
+    if not (isfinite(F_X) and isfinite(F_Z) and isfinite(M_y) and isfinite(theta_cmd) and isfinite(theta)):
         nan = math.nan
         return nan, nan, nan, 0
     T_hat, _ = thrust_hat(F_X, F_Z, theta_cmd, theta, theta_max)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from itertools import repeat
+from operator import add, mul
 
 import numpy as np
 
@@ -35,12 +37,13 @@ class FloatDerivative:
 def _rk4_floats(f: Callable[..., tuple[float, ...]], t: float, x: list[float], n: int, dt: float) -> np.ndarray:
     """:func:`rk4`'s loop on floats: x + (dt/2) k1, ..., x + (dt/6) (k1 + 2 k2 + 2 k3 + k4), entry by entry."""
     half, sixth = 0.5 * dt, dt / 6.0
+    halves, fulls = repeat(half), repeat(dt)
     for i in range(n):
         ti = t + i * dt
         k1 = f(ti, *x)
-        k2 = f(ti + half, *[a + half * b for a, b in zip(x, k1, strict=True)])
-        k3 = f(ti + half, *[a + half * b for a, b in zip(x, k2, strict=True)])
-        k4 = f(ti + dt, *[a + dt * b for a, b in zip(x, k3, strict=True)])
+        k2 = f(ti + half, *map(add, x, map(mul, halves, k1)))
+        k3 = f(ti + half, *map(add, x, map(mul, halves, k2)))
+        k4 = f(ti + dt, *map(add, x, map(mul, fulls, k3)))
         x = [a + sixth * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4, strict=True)]
     return np.array(x)
 
@@ -55,8 +58,9 @@ def rk4(f: Derivative, t: float, x: np.ndarray, h: float, h_max: float) -> np.nd
     """
     n = substeps(h, h_max)
     dt = h / n
-    if isinstance(f, FloatDerivative):
-        return _rk4_floats(f.floats, t, [float(v) for v in x], n, dt)
+    if type(f) is FloatDerivative:
+        return _rk4_floats(f.floats, t, np.asarray(x, dtype=float).tolist(), n, dt)
+    x = np.asarray(x, dtype=float)
     for i in range(n):
         ti = t + i * dt
         k1 = f(ti, x)

@@ -8,11 +8,10 @@ speed alpha = atan2(0, 0) = 0 and every aerodynamic term vanishes with ||v||^2.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True)
-class AeroAngles:
+class AeroAngles(NamedTuple):
     """alpha = atan2(zdot, xdot), gamma = theta - alpha and v2 = ||v||^2 = xdot^2 + zdot^2 (Sec IV.A)."""
 
     alpha: float
@@ -27,8 +26,7 @@ def aero_angles(vx: float, vz: float, theta: float) -> AeroAngles:
     return AeroAngles(alpha, theta - alpha, vx * vx + vz * vz)
 
 
-@dataclass(frozen=True)
-class EstimatedAero:
+class EstimatedAero(NamedTuple):
     """Estimated lift, drag and moment with the hat coefficients (Table 1).
 
     L_hat = 1/2 rho_hat ||v||^2 S_hat (C_l0_hat + C_la_hat alpha),

@@ -18,46 +18,35 @@ being a plant (61) or (57) of the form (1):
     dK_i/dt = -Gamma_i pi_i row_i / h_i,   dK_g,i/dt = -(2 V_g,i / h_i) Gamma_g,i e_i row_i,
 
 with V_g,i over K_g,i - K_e,i, i in {inner, outer}.
+
+:meth:`BlockLaws.rates` is these laws at one point; :meth:`BlockLaws.step` integrates them over a held
+communication step by RK4 (:mod:`.held_step`). The controller holds the gains as one matrix
+K = [blockdiag(K_inner, K_outer); K_g] (22 x 3, :func:`gain_matrix`), so that (7), (23) read
+u = [u_inner, u_outer] = K^T [pi_inner; pi_outer; e].
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from operator import mul
 from typing import NamedTuple
 
 import numpy as np
 
 from .design import StateTrackingDesign
-from .laws import BARRIER_SLOPE, BarrierViolation, lyapunov_g, pp_row
+from .held_step import Block, Group, StageForms, barrier_step
+from .laws import BARRIER_SLOPE, BarrierViolation, lyapunov_e, lyapunov_g, pp_row
 from .parameters import ControllerParams
 
 INNER = slice(0, 2)
 OUTER = slice(2, 6)
 N_IN, N_OUT, N_G = 5, 22, 18  # sizes of K_inner (5x1), K_outer (11x2), K_g (6x3) in the flat gain vector
+N_PI = 16  # rows of blockdiag(K_inner, K_outer) in the gain matrix: pi_inner (5), then pi_outer (11)
+
+__all__ = ["Barriers", "BlockLaws", "Group", "gain_matrix", "gain_vector", "pack", "unpack"]
 
 
-@dataclass(frozen=True)
-class Group:
-    """One barrier: the states it constrains, the inputs (columns of B) its row drives, and its level."""
-
-    states: np.ndarray
-    inputs: np.ndarray
-    level: float
-
-
-class Stage(NamedTuple):
-    """The gain-independent terms of the adaptive laws at one (e, eps) (see :meth:`BlockLaws.stage`).
-
-    ``base``: d/dt of [K_inner, K_outer] (flat, 27 entries); ``terms``: per barrier, h and Gamma_g e row.
-    """
-
-    base: np.ndarray
-    terms: tuple[tuple[float, np.ndarray], ...]
-
-
-@dataclass(frozen=True)
-class Barriers:
+class Barriers(NamedTuple):
     """Weighted norms and barrier values at one error e."""
 
     eMe: float
@@ -75,6 +64,19 @@ def unpack(k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def pack(K_inner: np.ndarray, K_outer: np.ndarray, K_g: np.ndarray) -> np.ndarray:
     """Flat gain vector [K_inner, K_outer, K_g] (row-major)."""
     return np.concatenate((np.ravel(K_inner), np.ravel(K_outer), np.ravel(K_g))).astype(float)
+
+
+def gain_matrix(k: np.ndarray) -> np.ndarray:
+    """K = [blockdiag(K_inner, K_outer); K_g] (22 x 3) from the flat gain vector: u = K^T [pi_in; pi_out; e]."""
+    K_in, K_out, K_g = unpack(np.asarray(k, float))
+    K = np.zeros((N_PI + 6, 3))
+    K[:N_IN, :1], K[N_IN:N_PI, 1:], K[N_PI:] = K_in, K_out, K_g
+    return K
+
+
+def gain_vector(K: np.ndarray) -> np.ndarray:
+    """The flat gain vector of a gain matrix (:func:`gain_matrix`)."""
+    return pack(K[:N_IN, :1], K[N_IN:N_PI, 1:], K[N_PI:])
 
 
 class BlockLaws:
@@ -97,30 +99,29 @@ class BlockLaws:
             self.mask[OUTER, :1] = 0.0
         ki, ko = p.kappa_inner**2, p.kappa_outer**2
         self.level = ki + ko
+        inner, outer = (INNER, slice(0, 1)), (OUTER, slice(1, 3))  # the blocks of a "block" K_g
         if p.barrier == "split":
-            self.groups = (Group(np.arange(0, 2), np.array([0]), ki), Group(np.arange(2, 6), np.array([1, 2]), ko))
+            self.groups = (Group(*inner, ki), Group(*outer, ko))
+            self.blocks = (Block(*inner, 0), Block(*outer, 1))
         else:
-            self.groups = (Group(np.arange(6), np.arange(3), ki + ko),)
-        # Per barrier: the index grid of K_g's block and the blocks of M, P_transient, B, Gamma_g it uses
-        # (taken once here: fancy indexing in the adaptive-law right-hand side was its main cost).
-        self.blocks = tuple(
-            (
-                g,
-                np.ix_(g.states, g.inputs),
-                self.M[np.ix_(g.states, g.states)],
-                self.P_transient[np.ix_(g.states, g.states)],
-                self.B[np.ix_(g.states, g.inputs)],
-                self.Gamma_g[g.states],
-            )
-            for g in self.groups
-        )
-        self._joint = len(self.groups) == 1 and len(self.groups[0].states) == 6 and len(self.groups[0].inputs) == 3
-        self._full_mask = bool(np.all(self.mask == 1.0))
+            self.groups = (Group(slice(0, 6), slice(0, 3), ki + ko),)
+            full = p.K_g_structure != "block"
+            self.blocks = (Block(slice(0, 6), slice(0, 3), 0),) if full else (Block(*inner, 0), Block(*outer, 0))
         self._mask_K_e = self.mask * self.K_e
-        self._Gamma_g_col = np.asarray(self.Gamma_g, float)[:, None]
-        # d/dt [K_inner, K_outer] (flat) = neg_gpi[i] * wK[_W[i]], neg_gpi = -[Gamma_in pi_in, Gamma_out pi_out (x) 1_2]
-        self._W = np.array([0] * N_IN + [1, 2] * 11)
-        self._SPREAD = np.array(list(range(N_IN)) + [N_IN + i for i in range(11) for _ in (0, 1)])
+        # The per-barrier blocks of M, P_transient, P_transient B, M B, block-diagonal over the barriers.
+        self._M, self._P, self._PB, self._MB = (np.zeros((6, 6)), np.zeros((6, 6)), np.zeros((6, 3)), np.zeros((6, 3)))
+        for g in self.groups:
+            S, J = g.states, g.inputs
+            self._M[S, S], self._P[S, S] = self.M[S, S], self.P_transient[S, S]
+            self._PB[S, J], self._MB[S, J] = self.P_transient[S, S] @ self.B[S, J], self.M[S, S] @ self.B[S, J]
+        # e -> [M e, (M_inner e_inner, M_outer e_outer)]: e^T M e and the inner and outer norms of Fig 9
+        self._M_norms = np.vstack((self.M, np.zeros((6, 6))))
+        self._M_norms[6:8, INNER], self._M_norms[8:, OUTER] = self.M[INNER, INNER], self.M[OUTER, OUTER]
+        self._PB_lyapunov = self.P @ self.B  # the row e^T P B of (8)
+        self._Gamma_pi = -np.concatenate((self.Gamma_inner, self.Gamma_outer))
+        self._pi_mask = np.zeros((N_PI, 3))  # the blocks of K_inner (column 1) and K_outer (columns 2-3) in K
+        self._pi_mask[:N_IN, 0], self._pi_mask[N_IN:, 1:] = 1.0, 1.0
+        self._inverse_Gamma_g = 1.0 / np.asarray(self.Gamma_g, float)  # the inner product of V_g (26)
 
     # ------------------------------------------------------------------ gains
     def initial_gains(self, design: StateTrackingDesign, p: ControllerParams) -> np.ndarray:
@@ -129,71 +130,44 @@ class BlockLaws:
         s = p.K_hat0_scale
         return pack(s * design.K_nominal_inner, s * design.K_nominal_outer, K_g0)
 
-    def u_outer(self, k: np.ndarray, pi_out: np.ndarray, e: np.ndarray) -> np.ndarray:
-        """u_outer = K_outer^T pi_outer (7), plus columns 2-3 of K_g^T e (23) for mrac-pp."""
-        _, K_out, K_g = unpack(k)
-        u = K_out.T @ pi_out
-        return u + K_g[:, 1:].T @ e if self.pp else u
+    def outer_law(self, K: np.ndarray, pi_out: Sequence[float], e: Sequence[float]) -> tuple[float, float, float]:
+        """u_outer = K_outer^T pi_outer (7), plus columns 2-3 of K_g^T e (23) for mrac-pp; and column 1 of K_g^T e.
 
-    def u_inner(self, k: np.ndarray, pi_in: np.ndarray, e: np.ndarray) -> float:
-        """u_inner = K_inner^T pi_inner (7), plus column 1 of K_g^T e (23) for mrac-pp."""
-        K_in, _, K_g = unpack(k)
-        u = float(K_in[:, 0] @ pi_in)
-        return u + float(K_g[:, 0] @ e) if self.pp else u
-
-    # --------------------------------------------------------------- barriers
-    def barriers(self, e: np.ndarray) -> Barriers:
-        """e^T M e, its inner and outer blocks, and h_e: level - e^T M e (joint) or min over the loops (split)."""
-        M = self.M
-        eMe = float(e @ M @ e)
-        hs = tuple(g.level - float(e[g.states] @ M_I @ e[g.states]) for g, _, M_I, *_ in self.blocks)
-        return Barriers(
-            eMe, float(e[INNER] @ M[INNER, INNER] @ e[INNER]), float(e[OUTER] @ M[OUTER, OUTER] @ e[OUTER]), min(hs), hs
-        )
-
-    # ------------------------------------------------------------------ rates
-    def rates(self, k: np.ndarray, e: np.ndarray, eps: np.ndarray, pi_in: np.ndarray, pi_out: np.ndarray) -> np.ndarray:
-        """d/dt of the flat gain vector: (8) for "mrac", (29)-(30) for "mrac-pp"; raises BarrierViolation."""
-        st = self.stage(e, eps, self.held(pi_in, pi_out))
-        return np.concatenate((st.base, self.rate_g(k[N_IN + N_OUT :], st)))
-
-    def held(self, pi_in: np.ndarray, pi_out: np.ndarray) -> np.ndarray:
-        """-Gamma pi of (8), (29), spread over the 27 entries of [K_inner, K_outer] (held over a step)."""
-        return np.concatenate((-(self.Gamma_inner * pi_in), -(self.Gamma_outer * pi_out)))[self._SPREAD]
-
-    def stage(self, e: np.ndarray, eps: np.ndarray, neg_gpi: np.ndarray) -> Stage:
-        """The part of :meth:`rates` that does not depend on the gains, at one (e, eps).
-
-        ``neg_gpi`` is :meth:`held`. Everything of (8), (29) and the factor Gamma_g e row of (30) depends on e and
-        eps only; V_g (26), the one gain-dependent factor, is applied by :meth:`rate_g`. RK4 evaluates the rates
-        twice at each midpoint and at each substep's end and start, so one stage serves two evaluations.
-        Raises BarrierViolation.
+        ``K`` is the gain matrix (:func:`gain_matrix`). Returns (u_outer,1, u_outer,2, (K_g^T e)_1), the last
+        one for :meth:`inner_law` (0 for mrac).
         """
         if not self.pp:
-            return Stage(neg_gpi * (e @ self.P @ self.B)[self._W], ())
-        if self._joint:
-            _, _, M, P, B, Gamma_g = self.blocks[0]
-            h = self.level - float(e @ M @ e)
-            if not h > 0.0:
-                raise BarrierViolation(self._violation(h, self.level))
-            V_e = float(eps @ P @ eps) / h
-            if self.form == "printed":  # pp_row, inlined
-                row = eps @ (P - (V_e * BARRIER_SLOPE) * M) @ B
-            else:
-                row = pp_row(e, eps, P, M, B, V_e, BARRIER_SLOPE, self.form)
-            return Stage(neg_gpi * (row / h)[self._W], ((h, (Gamma_g * e)[:, None] * row),))
-        wK = np.zeros(3)  # row_j / h for each input column j
-        terms = []
-        for g, _, M_I, P_I, B_IJ, Gamma_g_I in self.blocks:
-            eI, epsI = e[g.states], eps[g.states]
-            h = g.level - float(eI @ M_I @ eI)
-            if not h > 0.0:
-                raise BarrierViolation(self._violation(h, g.level))
-            V_e = float(epsI @ P_I @ epsI) / h
-            row = pp_row(eI, epsI, P_I, M_I, B_IJ, V_e, BARRIER_SLOPE, self.form)
-            wK[g.inputs] = row / h
-            terms.append((h, (Gamma_g_I * eI)[:, None] * row))
-        return Stage(neg_gpi * wK[self._W], tuple(terms))
+            u1, u2 = (np.array(pi_out) @ K[N_IN:N_PI, 1:]).tolist()
+            return u1, u2, 0.0
+        g1, u1, u2 = (np.array([*pi_out, *e]) @ K[N_IN:]).tolist()
+        return u1, u2, g1
+
+    def inner_law(self, K_inner: Sequence[float], pi_in: Sequence[float], ge_1: float) -> float:
+        """u_inner = K_inner^T pi_inner (7), plus column 1 of K_g^T e (23), given by :meth:`outer_law`."""
+        u = sum(map(mul, K_inner, pi_in))
+        return u + ge_1 if self.pp else u
+
+    def u_outer(self, k: np.ndarray, pi_out: np.ndarray, e: np.ndarray) -> np.ndarray:
+        """u_outer (7)/(23) from the flat gain vector (:meth:`outer_law`)."""
+        return np.array(self.outer_law(gain_matrix(k), list(pi_out), list(e))[:2])
+
+    def u_inner(self, k: np.ndarray, pi_in: np.ndarray, e: np.ndarray) -> float:
+        """u_inner (7)/(23) from the flat gain vector (:meth:`inner_law`)."""
+        K = gain_matrix(k)
+        return self.inner_law(K[:N_IN, 0].tolist(), list(pi_in), self.outer_law(K, [0.0] * 11, list(e))[2])
+
+    # --------------------------------------------------------------- barriers
+    def barriers(self, e: Sequence[float]) -> Barriers:
+        """e^T M e, its inner and outer blocks, and h_e: level - e^T M e (joint) or min over the loops (split)."""
+        Me = (self._M_norms @ np.array(e)).tolist()
+        eMe = sum(map(mul, e, Me[:6]))
+        inner = sum(map(mul, e[:2], Me[6:8]))
+        outer = sum(map(mul, e[2:], Me[8:]))
+        if len(self.groups) == 1:
+            hs: tuple[float, ...] = (self.level - eMe,)
+        else:
+            hs = (self.groups[0].level - inner, self.groups[1].level - outer)
+        return Barriers(eMe, inner, outer, min(hs), hs)
 
     @staticmethod
     def _violation(h: float, level: float) -> str:
@@ -202,17 +176,60 @@ class BlockLaws:
             f"the constraint set (21), where the adaptive laws (29), (30) are undefined"
         )
 
-    def rate_g(self, k_g: np.ndarray, st: Stage) -> np.ndarray:
-        """d/dt of the flat K_g (18 entries), (30): -(2 V_g / h) Gamma_g e row per barrier, V_g (26) at ``k_g``."""
+    # ------------------------------------------------------------------ rates
+    def held(self, pi_in: np.ndarray, pi_out: np.ndarray) -> np.ndarray:
+        """-Gamma pi of (8), (29), spread over the 27 entries of [K_inner, K_outer] (held over a step)."""
+        spread = [0, 1, 2, 3, 4] + [5 + i // 2 for i in range(22)]
+        return np.concatenate((-(self.Gamma_inner * pi_in), -(self.Gamma_outer * pi_out)))[spread]
+
+    def rates(self, k: np.ndarray, e: np.ndarray, eps: np.ndarray, pi_in: np.ndarray, pi_out: np.ndarray) -> np.ndarray:
+        """d/dt of the flat gain vector at one point: (8) for "mrac", (29)-(30) for "mrac-pp".
+
+        The laws as written, one barrier at a time; raises BarrierViolation where h_e <= 0.
+        """
+        columns = [0] * N_IN + [1, 2] * 11  # the input column of each entry of [K_inner, K_outer]
+        neg_gpi = self.held(pi_in, pi_out)
         if not self.pp:
-            return np.zeros(N_G)
-        dK_g_err = k_g.reshape(6, 3) - self._mask_K_e
-        if self._joint:
-            h, outer = st.terms[0]
-            V_g = math.sqrt(max(float((dK_g_err * (dK_g_err / self._Gamma_g_col)).sum()), 0.0))  # lyapunov_g
-            dK_g = (-(2.0 * V_g / h)) * outer
+            return np.concatenate((neg_gpi * (e @ self.P @ self.B)[columns], np.zeros(N_G)))
+        w = np.zeros(3)  # row_j / h for each input column j
+        dK_g = np.zeros((6, 3))
+        dK_g_err = k[N_IN + N_OUT :].reshape(6, 3) - self._mask_K_e
+        for g in self.groups:
+            S, J = g.states, g.inputs
+            M, P, B, Gamma_g = self.M[S, S], self.P_transient[S, S], self.B[S, J], self.Gamma_g[S]
+            h = g.level - float(e[S] @ M @ e[S])
+            if not h > 0.0:
+                raise BarrierViolation(self._violation(h, g.level))
+            row = pp_row(e[S], eps[S], P, M, B, lyapunov_e(eps[S], P, h), BARRIER_SLOPE, self.form)
+            w[J] = row / h
+            dK_g[S, J] = -(2.0 * lyapunov_g(dK_g_err[S, J], Gamma_g) / h) * np.outer(Gamma_g * e[S], row)
+        return np.concatenate((neg_gpi * w[columns], (self.mask * dK_g).ravel()))
+
+    # -------------------------------------------------------------- held step
+    def stage_matrix(self, E: np.ndarray, F: np.ndarray, weights: Sequence[float]) -> np.ndarray:
+        """The rows, applied to w, that :meth:`step` reads: E[j], F[j] map w to e(tau_j), eps(tau_j).
+
+        mrac-pp: the :class:`~.held_step.StageForms` of the barriers. mrac: the rates of (8) do not depend on
+        the gains, so their RK4 over the step is one linear map of w, sum_j weights_j (P B)^T E[j] (3 rows).
+        """
+        if self.pp:
+            args = (self.groups, self.blocks, self.M, self.P_transient, self._PB, self._MB, self.Gamma_g, self.form)
+            self._forms = StageForms(E, F, *args)
+            return self._forms.matrix
+        return sum(wt * (self._PB_lyapunov.T @ Ej) for wt, Ej in zip(weights, E, strict=True))
+
+    def step(self, K: np.ndarray, y: np.ndarray, pi: np.ndarray, n: int, dt: float) -> np.ndarray:
+        """Increment of the gain matrix K over a held step: RK4 of :meth:`rates` on n substeps of dt.
+
+        ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``pi`` = [pi_in; pi_out] (16). Raises
+        BarrierViolation if h_e <= 0 at a stage point (:mod:`.held_step`).
+        """
+        dK = np.zeros((N_PI + 6, 3))
+        if not self.pp:  # (8): d/dt K_hat = -Gamma pi e^T P B, e linear in w at every stage point
+            s = y
         else:
-            dK_g = np.zeros((6, 3))
-            for (_, IJ, *_, Gamma_g_I), (h, outer) in zip(self.blocks, st.terms, strict=True):
-                dK_g[IJ] = -(2.0 * lyapunov_g(dK_g_err[IJ], Gamma_g_I) / h) * outer
-        return (dK_g if self._full_mask else self.mask * dK_g).ravel()
+            D = K[N_PI:] - self._mask_K_e
+            args = (self.groups, self.blocks, self._inverse_Gamma_g, self._violation, n, dt)
+            s, dK[N_PI:] = barrier_step(self._forms, y, D, *args)
+        dK[:N_PI] = np.multiply.outer(self._Gamma_pi * pi, s) * self._pi_mask
+        return dK

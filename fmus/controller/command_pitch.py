@@ -40,12 +40,15 @@ def command_pitch_branch(F_X: float, F_Z: float, weight: float, eps_X: float, ep
     return UNCOVERED
 
 
-def command_pitch(F_X: float, F_Z: float, weight: float, eps_X: float, eps_Z: float) -> float:
-    """Command pitch angle theta_cmd (58) [rad] from the thrust components F_X, F_Z [N] and weight = m g [N]."""
-    branch = command_pitch_branch(F_X, F_Z, weight, eps_X, eps_Z)
-    fx = F_X + 0.0
+def pitch_of_branch(branch: int, F_X: float, F_Z: float) -> float:
+    """theta_cmd (58) [rad] on the branch ``branch`` of :func:`command_pitch_branch`."""
     if branch == 1:
-        return math.atan2(F_Z, fx)
+        return math.atan2(F_Z, F_X + 0.0)
     if branch == 5:
         return 0.5 * math.pi
-    return math.atan2(abs(F_Z), fx)
+    return math.atan2(abs(F_Z), F_X + 0.0)
+
+
+def command_pitch(F_X: float, F_Z: float, weight: float, eps_X: float, eps_Z: float) -> float:
+    """Command pitch angle theta_cmd (58) [rad] from the thrust components F_X, F_Z [N] and weight = m g [N]."""
+    return pitch_of_branch(command_pitch_branch(F_X, F_Z, weight, eps_X, eps_Z), F_X, F_Z)

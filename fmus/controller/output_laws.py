@@ -14,8 +14,11 @@ printed with the minus sign and is used as printed under both readings.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
+from .held_step import Block, Group, StageForms, barrier_step
 from .laws import BARRIER_SLOPE, BarrierViolation, lyapunov_g, pp_row
 from .output_design import OutputTrackingDesign
 from .output_parameters import OutputParams
@@ -49,6 +52,10 @@ class OutputLaws:
         self.Gamma = p.Gamma_tilde
         self.Gamma_g = p.Gamma_tilde_g
         self.level = p.kappa**2
+        self.groups = (Group(slice(0, 9), slice(0, 3), self.level),)
+        self.blocks = (Block(slice(0, 9), slice(0, 3), 0),)
+        self._inverse_Gamma_g = 1.0 / np.asarray(self.Gamma_g, float)
+        self._forms: StageForms | None = None
 
     def initial_gains(self, design: OutputTrackingDesign, p: OutputParams) -> np.ndarray:
         """K~(t0) = K_hat0_scale K~_nominal; K~_g(t0) = K_g0_scale K~_e ("mrac-pp-output") or 0.
@@ -85,10 +92,7 @@ class OutputLaws:
             return np.concatenate((dK.ravel(), np.zeros(N_G)))
         h = self.level - float(e @ self.M @ e)
         if not h > 0.0:
-            raise BarrierViolation(
-                f"h_e = {h:.6g} <= 0 (e~^T M~ e~ = {self.level - h:.6g} >= kappa^2 = {self.level:.6g}): the error "
-                f"left the constraint set (32), where the adaptive laws (39), (40) are undefined"
-            )
+            raise BarrierViolation(self._violation(h, self.level))
         _, K_g = unpack_output(k)
         V_e = float(eps @ self.P_tr @ eps) / h
         row = pp_row(e, eps, self.P_tr, self.M, self.B, V_e, BARRIER_SLOPE, self.form)
@@ -96,3 +100,40 @@ class OutputLaws:
         dK = (self.sign / h) * np.outer(self.Gamma * pi, row)
         dK_g = -(2.0 * V_g / h) * np.outer(self.Gamma_g * e, row)
         return np.concatenate((dK.ravel(), dK_g.ravel()))
+
+    @staticmethod
+    def _violation(h: float, level: float) -> str:
+        return (
+            f"h_e = {h:.6g} <= 0 (e~^T M~ e~ = {level - h:.6g} >= kappa^2 = {level:.6g}): the error "
+            f"left the constraint set (32), where the adaptive laws (39), (40) are undefined"
+        )
+
+    # -------------------------------------------------------------- held step
+    def stage_matrix(self, E: np.ndarray, F: np.ndarray, weights: Sequence[float]) -> np.ndarray:
+        """The rows, applied to w, that :meth:`step` reads: E[j], F[j] map w to e~(tau_j), eps~(tau_j).
+
+        "mrac-pp-output": the :class:`~.held_step.StageForms` of the barrier (68). "mrac-output": the rate of
+        (16) does not depend on the gains, so its RK4 over the step is one linear map of w,
+        sum_j weights_j (P_y B~)^T E[j] (3 rows).
+        """
+        if self.pp:
+            PB, MB = self.P_tr @ self.B, self.M @ self.B
+            args = (self.groups, self.blocks, self.M, self.P_tr, PB, MB, self.Gamma_g, self.form)
+            self._forms = StageForms(E, F, *args)
+            return self._forms.matrix
+        return sum(wt * (self.PyB.T @ Ej) for wt, Ej in zip(weights, E, strict=True))
+
+    def step(self, K: np.ndarray, y: np.ndarray, pi: np.ndarray, n: int, dt: float) -> np.ndarray:
+        """Increment of [K~; K~_g] (19 x 3) over a held step: RK4 of :meth:`rates` on n substeps of dt.
+
+        ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``pi`` the regressor (15) held.
+        Raises BarrierViolation if h_e <= 0 at a stage point (:mod:`.held_step`).
+        """
+        dK = np.zeros((19, 3))
+        if self._forms is None or not self.pp:  # (16): d/dt K~ = sign Gamma~ pi e~^T P_y B~
+            s = y
+        else:
+            args = (self.groups, self.blocks, self._inverse_Gamma_g, self._violation, n, dt)
+            s, dK[10:] = barrier_step(self._forms, y, K[10:] - self.K_e, *args)
+        dK[:10] = np.multiply.outer((self.sign * self.Gamma) * pi, s)
+        return dK

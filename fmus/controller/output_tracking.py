@@ -9,7 +9,8 @@ Internal states: s (the integral of C_p x_p - y_cmd), x~_ref (13), e~_tr (41) an
 [t_k, t_k + h] x_p(t_k), y_cmd(t_k) and pi(t_k) are held; s, x~_ref and e~_tr follow their exact solutions
 (s is linear in time, (13) and (41) by matrix exponentials: A~_transient has eigenvalues at -10^4, which no
 explicit scheme at these steps could follow), and the gains are integrated by RK4 on substeps of at most
-h_max_ctrl with e~(tau) = x(tau) - x~_ref(tau) re-evaluated at every stage.
+h_max_ctrl with e~(tau) = x(tau) - x~_ref(tau) re-evaluated at every stage (:mod:`.held_step`: e~ and eps~
+at the stage points are linear in w = [x_p; s; x_p - x_p(t0); x~_ref(t_k); e~_tr(t_k); y_cmd]).
 
 y in e_y,I (parameter ``output_y``): "physical" y = C_p x_p, so e_y,I = s; "model" y = C_p x_p +
 D_p (u + Theta^T Phi) as (2). For the plant (1), B_p (u + Theta^T Phi) = x_p' - A_p x_p, so
@@ -26,16 +27,19 @@ import numpy as np
 
 from ..common.integrate import substeps
 from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
-from .command_pitch import command_pitch, command_pitch_branch
+from .command_pitch import command_pitch_branch, pitch_of_branch
+from .held_step import rk4_weights, stage_times
 from .laws import BarrierViolation
 from .output_design import OUTPUT_ROWS, build_output_design
-from .output_laws import OutputLaws, pi_tracking, unpack_output
+from .output_laws import OutputLaws, unpack_output
 from .output_parameters import OutputParams
 from .reference_model import HeldInputStepper
 from .regressors import phi_inner, phi_outer
-from .state_tracking import REFERENCE_INPUTS, _read, error_outputs, plant_vector
+from .state_tracking import ERROR_OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, _read, plant_vector
 
 _ROWS = list(OUTPUT_ROWS)
+E_TILDE_OUTPUTS = tuple(f"e_tilde[{i + 1}]" for i in range(9))
+E_I_OUTPUTS = tuple(f"e_I[{i + 1}]" for i in range(3))
 
 
 def integral_trim(K_LQR: np.ndarray, x_p: np.ndarray) -> np.ndarray:
@@ -64,6 +68,16 @@ class OutputTrackingController:
         self._aero_hat = (c.rho_hat, c.S_hat, c.l, c.C_l0_hat, c.C_la_hat, c.C_d0_hat, c.C_da_hat)
         self._aero_hat += (c.C_m0_hat, c.C_ma_hat)
         self._feed = p.D_p @ np.linalg.pinv(d.B_p) if p.output_y == "model" else None
+        # x = [e_y,I; x_p] (12) = [s + feed (x_p - x_p(t0)); x_p] from [x_p; s; x_p - x_p(t0)]
+        self._x_of = np.zeros((9, 15))
+        self._x_of[3:, :6], self._x_of[:3, 6:9] = np.eye(6), np.eye(3)
+        if self._feed is not None:
+            self._x_of[:3, 9:] = self._feed
+        # e~ -> [M~ e~; the blocks of Fig 9 times e~]
+        self._M_norms = np.zeros((18, 9))
+        self._M_norms[:9] = d.M
+        self._M_norms[12:14, 3:5], self._M_norms[14:, 5:] = d.M[3:5, 3:5], d.M[5:, 5:]
+        self._forms: dict[tuple[float, int], tuple[np.ndarray, float]] = {}
         self.k = self.laws.initial_gains(d, p)
         self.t = 0.0
         self.s = np.zeros(3)
@@ -72,9 +86,40 @@ class OutputTrackingController:
         self.e_tr = np.zeros(9)
         self.started = False
         self.advanced = False
-        self._hold: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._hold: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ state
+    @property
+    def k(self) -> np.ndarray:
+        """The flat gain vector [K~, K~_g] (row-major; a copy, assign to set it)."""
+        return self._K.ravel().copy()
+
+    @k.setter
+    def k(self, value: np.ndarray) -> None:
+        self._K = np.array(value, float).reshape(19, 3)
+        self._gains_moved()
+
+    def _gains_moved(self) -> None:
+        self._K_norm = math.sqrt(float(np.vdot(self._K, self._K)))
+
+    @property
+    def x_ref(self) -> np.ndarray:
+        """x~_ref of the reference model (13) (a copy; assign to set it)."""
+        return self._x_ref.copy()
+
+    @x_ref.setter
+    def x_ref(self, value: np.ndarray) -> None:
+        self._x_ref = np.array(value, float)
+
+    @property
+    def e_tr(self) -> np.ndarray:
+        """e~_tr of the transient model (41) (a copy; assign to set it)."""
+        return self._e_tr.copy()
+
+    @e_tr.setter
+    def e_tr(self, value: np.ndarray) -> None:
+        self._e_tr = np.array(value, float)
+
     def augmented(self, x_p: np.ndarray) -> np.ndarray:
         """x = [e_y,I; x_p] (12) for the current s and x_p."""
         e_I = self.s if self._feed is None else self.s + self._feed @ (x_p - self.x_p0)
@@ -139,24 +184,30 @@ class OutputTrackingController:
         c, laws = self.params.common, self.laws
         if not self.started:
             self.start(t, plant_state)
-        x_p = plant_vector(plant_state)
+        x, z, vx, vz, theta, q = _read(plant_state, PLANT_INPUTS)
         xu, zu = _read(reference, REFERENCE_INPUTS)[:2]
-        theta = x_p[0]
-        ang = aero_angles(x_p[4], x_p[5], theta)
+        x_p = np.array([theta, q, x, z, vx, vz])
+        ang = aero_angles(vx, vz, theta)
         aero = estimated_aero(ang, *self._aero_hat)
-        x = self.augmented(x_p)
-        e = x - self.x_ref
-        u_bl = -(self.design.K_LQR @ x)
-        pi = pi_tracking(u_bl, np.concatenate((phi_inner(ang, c.l), phi_outer(ang, c.g))))
-        u = laws.control(self.k, u_bl, pi, e)
-        u_in, u1, u2 = float(u[0]), float(u[1]), float(u[2])
+        # x (12), e~ and (14)/(38): u = -K_LQR x + K~^T pi (15) + K~_g^T e~ (pp). At hover these sums are the
+        # same at every step, so their rounding does not average out: they keep the order of 4a9d2cd's code.
+        xa = self.augmented(x_p)
+        e = xa - self._x_ref
+        u_bl = -(self.design.K_LQR @ xa)
+        pi = np.concatenate((u_bl, phi_inner(ang, c.l), phi_outer(ang, c.g)))
+        u = u_bl + self._K[:10].T @ pi
+        if laws.pp:
+            u = u + self._K[10:].T @ e
+        u_in, u1, u2 = u.tolist()
         F_X, F_Z = force_x(u1, aero, ang), force_z(u2, aero, ang)
-        theta_cmd = command_pitch(F_X, F_Z, self._weight, c.eps_X, c.eps_Z)
+        branch = command_pitch_branch(F_X, F_Z, self._weight, c.eps_X, c.eps_Z)
+        theta_cmd = pitch_of_branch(branch, F_X, F_Z)
         M_y = moment_y(u_in, aero)
-        y_cmd = np.array([theta_cmd, xu, zu])
-        self._hold = (x_p, x_p[_ROWS] - y_cmd, y_cmd, pi)
-        M = laws.M
-        eMe = laws.weighted(e)
+        self._hold = (x_p, np.array([theta_cmd, xu, zu]), pi)
+        Me = (self._M_norms @ e).tolist()
+        e, e_I = e.tolist(), xa[:3].tolist()
+        eMe = sum(map(float.__mul__, e, Me[:9]))
+        x_ref = self._x_ref.tolist()
         out = {
             "F_X": F_X,
             "F_Z": F_Z,
@@ -171,22 +222,52 @@ class OutputTrackingController:
             "L_hat": aero.L_hat,
             "D_hat": aero.D_hat,
             "M_hat": aero.M_hat,
-            "theta_ref": float(self.x_ref[3]),
-            "x_ref": float(self.x_ref[5]),
-            "z_ref": float(self.x_ref[6]),
-            "K_norm": float(np.linalg.norm(self.k)),
-            **error_outputs(e[3:]),
-            "eMe_inner": float(e[3:5] @ M[3:5, 3:5] @ e[3:5]),
-            "eMe_outer": float(e[5:] @ M[5:, 5:] @ e[5:]),
-            "theta_cmd_branch": float(command_pitch_branch(F_X, F_Z, self._weight, c.eps_X, c.eps_Z)),
+            "theta_ref": x_ref[3],
+            "x_ref": x_ref[5],
+            "z_ref": x_ref[6],
+            "K_norm": self._K_norm,
+            **dict(zip(ERROR_OUTPUTS, e[3:], strict=True)),
+            "eMe_inner": sum(map(float.__mul__, e[3:5], Me[12:14])),
+            "eMe_outer": sum(map(float.__mul__, e[5:], Me[14:])),
+            "theta_cmd_branch": float(branch),
+            **dict(zip(E_TILDE_OUTPUTS, e, strict=True)),
+            **dict(zip(E_I_OUTPUTS, e_I, strict=True)),
         }
-        for i in range(9):
-            out[f"e_tilde[{i + 1}]"] = float(e[i])
-        for i in range(3):
-            out[f"e_I[{i + 1}]"] = float(x[i])
         return out
 
     # ---------------------------------------------------------------- advance
+    def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, float]:
+        """The rows of :meth:`OutputLaws.stage_matrix`, applied to w at each step of length h (cached), and the
+        length of half a substep.
+
+        w = [x_p; s; x_p - x_p(t0); x~_ref(t); e~_tr(t); y_cmd] (36). x(tau) = x(t) + (tau - t) [C_p x_p - y_cmd; 0]
+        (s is linear in time), e~(tau_j) = x(tau_j) - Phi_j x~_ref - Gamma_j y_cmd and eps~(tau_j) = e~(tau_j) -
+        Phi_tr,j e~_tr (e~_tr held for the classical law), with the exact transitions of (13) and (41).
+        """
+        key = (h, n)
+        hit = self._forms.get(key)
+        if hit is None:
+            base, lift = np.zeros((9, 36)), np.zeros((9, 36))  # x(t) and d/dt x = [C_p x_p - y_cmd; 0]
+            base[:, :15] = self._x_of
+            for i, row in enumerate(OUTPUT_ROWS):
+                lift[i, row] = 1.0
+            lift[:3, 33:] = -np.eye(3)
+            I9 = np.eye(9)
+            E, F = [], []
+            for tau in stage_times(h, n):
+                Phi, Gam = self._ref.transition(tau)
+                Ej = base + tau * lift
+                Ej[:, 15:24], Ej[:, 33:] = -Phi, Ej[:, 33:] - Gam
+                Fj = Ej.copy()
+                Fj[:, 24:33] = -self._tr.transition(tau)[0] if self.laws.pp else -I9
+                E.append(Ej)
+                F.append(Fj)
+            law = self.laws.stage_matrix(np.array(E), np.array(F), rk4_weights(n, h / n))
+            hit = self._forms[key] = (law, 0.5 * h / n)
+            if len(self._forms) > 16:
+                self._forms.clear()
+        return hit
+
     def advance(self, t: float, h: float) -> None:
         """Integrate s, x~_ref, e~_tr and the gains over [t, t + h] with x_p, y_cmd and pi held.
 
@@ -197,33 +278,20 @@ class OutputTrackingController:
             raise RuntimeError(f"advance(t = {t:g}) needs outputs() at the start of the step")
         if not (h > 0.0 and math.isfinite(h)):
             raise ValueError(f"step h = {h!r}: must be finite and > 0")
-        x_p, ds, y_cmd, pi = self._hold
+        x_p, y_cmd, pi = self._hold
         n = substeps(h, self.params.common.h_max_ctrl)
-        dt = h / n
-        half = 0.5 * dt
-        rates, pp = self.laws.rates, self.laws.pp
-        x0 = self.augmented(x_p)
-        x_ref, e_tr, k = self.x_ref, self.e_tr, self.k.copy()
-        lift = np.zeros(9)
-        for i in range(n):
-            xr_mid = self._ref.step(x_ref, half, y_cmd)
-            xr_end = self._ref.step(xr_mid, half, y_cmd)
-            et_mid = self._tr.step(e_tr, half) if pp else e_tr
-            et_end = self._tr.step(et_mid, half) if pp else e_tr
-            lift[:3] = (i * dt) * ds
-            e0 = x0 + lift - x_ref
-            lift[:3] = (i * dt + half) * ds
-            e1 = x0 + lift - xr_mid
-            lift[:3] = (i + 1) * dt * ds
-            e2 = x0 + lift - xr_end
-            k1 = rates(k, e0, e0 - e_tr, pi)
-            k2 = rates(k + half * k1, e1, e1 - et_mid, pi)
-            k3 = rates(k + half * k2, e1, e1 - et_mid, pi)
-            k4 = rates(k + dt * k3, e2, e2 - et_end, pi)
-            k += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            x_ref, e_tr = xr_end, et_end
-        self.x_ref, self.e_tr, self.k = x_ref, e_tr, k
-        self.s = self.s + h * ds
+        matrix, half = self._stage_matrix(h, n)
+        w = np.concatenate((x_p, self.s, x_p - self.x_p0, self._x_ref, self._e_tr, y_cmd))
+        dK = self.laws.step(self._K, matrix @ w, pi, n, h / n)
+        x_ref, e_tr = self._x_ref, self._e_tr  # (13) and (41) exactly, half a substep at a time, as 4a9d2cd
+        for _ in range(2 * n):
+            x_ref = self._ref.step(x_ref, half, y_cmd)
+            if self.laws.pp:
+                e_tr = self._tr.step(e_tr, half)
+        self._K += dK
+        self._gains_moved()
+        self._x_ref, self._e_tr = x_ref, e_tr
+        self.s = self.s + h * (x_p[_ROWS] - y_cmd)
         self.t = t + h
         self.advanced = True
         self._hold = None

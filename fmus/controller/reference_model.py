@@ -10,6 +10,8 @@ with expm(A_transient h).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from scipy.linalg import block_diag, expm
 
@@ -35,10 +37,17 @@ def reference_input_matrix() -> np.ndarray:
 
 
 def reference_command_outer(
-    K_P_outer: np.ndarray, K_D_outer: np.ndarray, pos_user: np.ndarray, vel_user: np.ndarray, acc_user: np.ndarray
-) -> np.ndarray:
+    K_P_outer: np.ndarray | Sequence[Sequence[float]],
+    K_D_outer: np.ndarray | Sequence[Sequence[float]],
+    pos_user: Sequence[float],
+    vel_user: Sequence[float],
+    acc_user: Sequence[float],
+) -> tuple[float, float]:
     """r_2, r_3 of Sec IV.E: K_P,outer [x_user; z_user] + K_D,outer [xdot_user; zdot_user] + [xddot; zddot]_user."""
-    return K_P_outer @ pos_user + K_D_outer @ vel_user + acc_user
+    (p00, p01), (p10, p11) = K_P_outer
+    (d00, d01), (d10, d11) = K_D_outer
+    (x, z), (vx, vz), (ax, az) = pos_user, vel_user, acc_user
+    return (p00 * x + p01 * z) + (d00 * vx + d01 * vz) + ax, (p10 * x + p11 * z) + (d10 * vx + d11 * vz) + az
 
 
 def reference_command_inner(
@@ -79,6 +88,20 @@ class HeldInputStepper:
                 self._cache.clear()
             self._cache[h] = hit
         return hit
+
+    def stage_states(self, x: np.ndarray, r: np.ndarray | None, h: float, n: int) -> np.ndarray:
+        """x at the 2n + 1 RK4 stage points t + j h / (2n) (rows), from x(t) with r held over the step.
+
+        Each row is the previous one stepped exactly over h / (2n) (:meth:`step`): the same transition
+        matrices at every step, applied in turn, so rounding does not accumulate into a bias of the model.
+        """
+        Phi, Gam = self.transition(0.5 * h / n)
+        g = Gam @ r if r is not None and Gam.shape[1] else None
+        rows = [x]
+        for _ in range(2 * n):
+            x = Phi @ x if g is None else Phi @ x + g
+            rows.append(x)
+        return np.array(rows)
 
     def step(self, x: np.ndarray, h: float, r: np.ndarray | None = None) -> np.ndarray:
         """x(t + h) from x(t), with r held over [t, t + h]."""

@@ -11,33 +11,54 @@ returns the derived matrix by default, the printed one with ``printed=True``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from .baseline import AeroAngles
 
 
-def phi_inner(angles: AeroAngles, l: float) -> np.ndarray:
+def phi_inner_terms(angles: AeroAngles, l: float) -> tuple[float, float]:
     """Phi_inner (69)-(70): [-l/2 ||v||^2, -l/2 ||v||^2 alpha]."""
     c = -0.5 * l * angles.v2
-    return np.array([c, c * angles.alpha])
+    return c, c * angles.alpha
 
 
-def phi_outer(angles: AeroAngles, g: float) -> np.ndarray:
+def phi_outer_terms(angles: AeroAngles, g: float) -> tuple[float, float, float, float, float]:
     """Phi_outer (73)-(77): -1/2 ||v||^2 [cos(gamma), cos(gamma) alpha, sin(gamma), sin(gamma) alpha], then g."""
     c = -0.5 * angles.v2
     cg, sg, a = math.cos(angles.gamma), math.sin(angles.gamma), angles.alpha
-    return np.array([c * cg, c * cg * a, c * sg, c * sg * a, g])
+    return c * cg, c * cg * a, c * sg, c * sg * a, g
 
 
-def pi_inner(theta: float, q: float, r_1: float, phi_in: np.ndarray) -> np.ndarray:
+def pi_inner_terms(theta: float, q: float, r_1: float, phi_in: Sequence[float]) -> list[float]:
     """Inner feedback vector (10) of the inner law: [theta, thetadot, r_1, -Phi_inner] (5 entries)."""
-    return np.array([theta, q, r_1, -phi_in[0], -phi_in[1]])
+    return [theta, q, r_1, -phi_in[0], -phi_in[1]]
 
 
-def pi_outer(x_outer: np.ndarray, r_outer: np.ndarray, phi_out: np.ndarray) -> np.ndarray:
+def pi_outer_terms(x_outer: Sequence[float], r_outer: Sequence[float], phi_out: Sequence[float]) -> list[float]:
     """Outer feedback vector (10) of the outer law: [x, z, xdot, zdot, r_2, r_3, -Phi_outer] (11 entries)."""
-    return np.concatenate((x_outer, r_outer, -phi_out))
+    return [*x_outer, *r_outer, *[-v for v in phi_out]]
+
+
+def phi_inner(angles: AeroAngles, l: float) -> np.ndarray:
+    """:func:`phi_inner_terms` as an array."""
+    return np.array(phi_inner_terms(angles, l))
+
+
+def phi_outer(angles: AeroAngles, g: float) -> np.ndarray:
+    """:func:`phi_outer_terms` as an array."""
+    return np.array(phi_outer_terms(angles, g))
+
+
+def pi_inner(theta: float, q: float, r_1: float, phi_in: Sequence[float]) -> np.ndarray:
+    """:func:`pi_inner_terms` as an array."""
+    return np.array(pi_inner_terms(theta, q, r_1, phi_in))
+
+
+def pi_outer(x_outer: Sequence[float], r_outer: Sequence[float], phi_out: Sequence[float]) -> np.ndarray:
+    """:func:`pi_outer_terms` as an array (11 entries)."""
+    return np.array(pi_outer_terms(x_outer, r_outer, phi_out))
 
 
 def theta_inner(

@@ -7,7 +7,8 @@ Internal states: x_ref (3), e_ref,transient (31) and the adaptive gains K_inner,
 [t_k, t_k + h] the controller holds the plant state x_p(t_k), the command r(t_k) (so r_1 uses theta_cmd(t_k))
 and the regressors pi(t_k); x_ref and e_tr follow their exact solutions (matrix exponentials), and the gains
 are integrated with RK4 on substeps of at most h_max_ctrl, re-evaluating e(t) = x_p(t_k) - x_ref(t) and
-eps(t) = e(t) - e_tr(t) at each RK4 stage.
+eps(t) = e(t) - e_tr(t) at each RK4 stage (:mod:`.held_step`: e and eps at the stage points are linear in
+w = [x_p; x_ref(t_k); e_tr(t_k); r]).
 """
 
 from __future__ import annotations
@@ -19,12 +20,13 @@ import numpy as np
 
 from ..common.integrate import substeps
 from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
-from .block_laws import N_IN, N_OUT, OUTER, BlockLaws, unpack
-from .command_pitch import command_pitch, command_pitch_branch
+from .block_laws import N_IN, BlockLaws, gain_matrix, gain_vector, unpack
+from .command_pitch import command_pitch_branch, pitch_of_branch
 from .design import build_design, check_inside
+from .held_step import rk4_weights, stage_times
 from .parameters import ControllerParams
 from .reference_model import HeldInputStepper, reference_command_inner, reference_command_outer
-from .regressors import phi_inner, phi_outer, pi_inner, pi_outer
+from .regressors import phi_inner_terms, phi_outer_terms, pi_inner_terms, pi_outer_terms
 
 #: Plant inputs, in the order a sequence is read: x, z [m], vx, vz [m/s], theta [rad], q [rad/s].
 PLANT_INPUTS = ("x", "z", "vx", "vz", "theta", "q")
@@ -40,12 +42,12 @@ OUTPUTS = (
 
 
 def _read(values: Mapping[str, float] | Sequence[float] | np.ndarray, names: tuple[str, ...]) -> list[float]:
-    if isinstance(values, Mapping):
-        return [float(values[n]) for n in names]
-    out = [float(v) for v in values]
-    if len(out) != len(names):
-        raise ValueError(f"expected {len(names)} values ({', '.join(names)}), got {len(out)}")
-    return out
+    if type(values) is list or type(values) is tuple or not isinstance(values, Mapping):
+        out = list(map(float, values))
+        if len(out) != len(names):
+            raise ValueError(f"expected {len(names)} values ({', '.join(names)}), got {len(out)}")
+        return out
+    return [float(values[n]) for n in names]
 
 
 def plant_vector(plant_state: Mapping[str, float] | Sequence[float] | np.ndarray) -> np.ndarray:
@@ -54,7 +56,7 @@ def plant_vector(plant_state: Mapping[str, float] | Sequence[float] | np.ndarray
     return np.array([theta, q, x, z, vx, vz])
 
 
-def error_outputs(e: np.ndarray) -> dict[str, float]:
+def error_outputs(e: Sequence[float]) -> dict[str, float]:
     """The :data:`ERROR_OUTPUTS` entries of an outputs dict from e = x_p - x_ref (6 entries, x_p's order)."""
     return {name: float(v) for name, v in zip(ERROR_OUTPUTS, e, strict=True)}
 
@@ -84,15 +86,54 @@ class StateTrackingController:
             p.C_m0_hat,
             p.C_ma_hat,
         )
+        self._K_P_outer, self._K_D_outer = p.K_P_outer.tolist(), p.K_D_outer.tolist()
+        self._matrices: dict[tuple[float, int], tuple[np.ndarray, int, np.ndarray]] = {}
         self.k = self.laws.initial_gains(d, p)
         self.t = 0.0
-        self.x_ref = np.zeros(6)
-        self.e_tr = np.zeros(6)
+        self._set_zeta([0.0] * 12)
         self.started = False
         self.advanced = False
         self._hold: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ state
+    @property
+    def k(self) -> np.ndarray:
+        """The flat gain vector [K_inner, K_outer, K_g] (a copy; assign to set it)."""
+        return gain_vector(self._K)
+
+    @k.setter
+    def k(self, value: np.ndarray) -> None:
+        self._K = gain_matrix(value)
+        self._gains_moved()
+
+    def _gains_moved(self) -> None:
+        K = self._K
+        self._K_inner = K[:N_IN, 0].tolist()
+        self._K_norm = math.sqrt(float(np.vdot(K, K)))
+
+    @property
+    def x_ref(self) -> np.ndarray:
+        """x_ref of the reference model (3), x_p's order (a copy; assign to set it)."""
+        return np.array(self._zeta[:6])
+
+    @x_ref.setter
+    def x_ref(self, value: np.ndarray) -> None:
+        self._set_zeta([*np.asarray(value, float).tolist(), *self._zeta[6:]])
+
+    @property
+    def e_tr(self) -> np.ndarray:
+        """e_tr of the transient model (31) (a copy; assign to set it)."""
+        return np.array(self._zeta[6:])
+
+    @e_tr.setter
+    def e_tr(self, value: np.ndarray) -> None:
+        self._set_zeta([*self._zeta[:6], *np.asarray(value, float).tolist()])
+
+    def _set_zeta(self, zeta: np.ndarray | list[float]) -> None:
+        """[x_ref; e_tr], held as floats."""
+        self._zeta = zeta.tolist() if isinstance(zeta, np.ndarray) else list(zeta)
+        self._x_ref_list = self._zeta[:6]
+
     def start(self, t0: float, plant_state: Mapping[str, float] | Sequence[float] | np.ndarray) -> None:
         """Set x_ref(t0) (x_p(t0) or the x_ref0 parameters) and e_tr(t0) = x_p(t0) - x_ref(t0) (31).
 
@@ -105,9 +146,11 @@ class StateTrackingController:
         x_ref0 = x_p.copy() if self.params.x_ref0_source == "plant" else np.asarray(self.params.x_ref0, float).copy()
         e0 = x_p - x_ref0
         if self.laws.pp:
-            b = self.laws.barriers(e0)
+            b = self.laws.barriers(e0.tolist())
             for g, h in zip(self.laws.groups, b.h_groups, strict=True):
-                which = "" if len(self.laws.groups) == 1 else (" (inner loop)" if g.states[0] == 0 else " (outer loop)")
+                which = (
+                    "" if len(self.laws.groups) == 1 else (" (inner loop)" if g.states.start == 0 else " (outer loop)")
+                )
                 check_inside(h, g.level - h, g.level, which)
         self.t, self.x_ref, self.e_tr = float(t0), x_ref0, e0.copy()
         self.started = True
@@ -163,60 +206,91 @@ class StateTrackingController:
         p, laws = self.params, self.laws
         if not self.started:
             self.start(t, plant_state)
-        x_p = plant_vector(plant_state)
+        x, z, vx, vz, theta, q = _read(plant_state, PLANT_INPUTS)
         xu, zu, vxu, vzu, axu, azu = _read(reference, REFERENCE_INPUTS)
-        theta, q = x_p[0], x_p[1]
-        ang = aero_angles(x_p[4], x_p[5], theta)
+        x_p = [theta, q, x, z, vx, vz]
+        ang = aero_angles(vx, vz, theta)
         aero = estimated_aero(ang, *self._aero_hat)
-        e = x_p - self.x_ref
+        e = [a - b for a, b in zip(x_p, self._x_ref_list, strict=True)]
         # outer loop: law, then (55), (56), (58)
-        r_out = reference_command_outer(
-            p.K_P_outer, p.K_D_outer, np.array([xu, zu]), np.array([vxu, vzu]), np.array([axu, azu])
-        )
-        pi_out = pi_outer(x_p[OUTER], r_out, phi_outer(ang, p.g))
-        u_out = laws.u_outer(self.k, pi_out, e)
-        F_X, F_Z = force_x(float(u_out[0]), aero, ang), force_z(float(u_out[1]), aero, ang)
-        theta_cmd = command_pitch(F_X, F_Z, self._weight, p.eps_X, p.eps_Z)
+        r_out = reference_command_outer(self._K_P_outer, self._K_D_outer, (xu, zu), (vxu, vzu), (axu, azu))
+        pi_out = pi_outer_terms(x_p[2:], r_out, phi_outer_terms(ang, p.g))
+        u_1, u_2, ge_1 = laws.outer_law(self._K, pi_out, e)
+        F_X, F_Z = force_x(u_1, aero, ang), force_z(u_2, aero, ang)
+        branch = command_pitch_branch(F_X, F_Z, self._weight, p.eps_X, p.eps_Z)
+        theta_cmd = pitch_of_branch(branch, F_X, F_Z)
         # inner loop: r_1 (theta_cmd_dot = theta_cmd_ddot = 0, Sec V.A), law, then (60)
         r_1 = reference_command_inner(p.K_P_inner, theta_cmd)
-        pi_in = pi_inner(theta, q, r_1, phi_inner(ang, p.l))
-        u_in = laws.u_inner(self.k, pi_in, e)
+        pi_in = pi_inner_terms(theta, q, r_1, phi_inner_terms(ang, p.l))
+        u_in = laws.inner_law(self._K_inner, pi_in, ge_1)
         M_y = moment_y(u_in, aero)
-        self._hold = (x_p, np.concatenate(([r_1], r_out)), pi_in, pi_out)
+        self._hold = (x_p, [r_1, *r_out], pi_in, pi_out)
         b = laws.barriers(e)
+        x_ref = self._x_ref_list
         out = {
             "F_X": F_X,
             "F_Z": F_Z,
             "M_y": M_y,
             "theta_cmd": theta_cmd,
             "u_inner": u_in,
-            "u_outer_1": float(u_out[0]),
-            "u_outer_2": float(u_out[1]),
+            "u_outer_1": u_1,
+            "u_outer_2": u_2,
             "eMe": b.eMe,
             "eMe_bound": laws.level,
             "h_e": b.h_e,
             "L_hat": aero.L_hat,
             "D_hat": aero.D_hat,
             "M_hat": aero.M_hat,
-            "theta_ref": float(self.x_ref[0]),
-            "x_ref": float(self.x_ref[2]),
-            "z_ref": float(self.x_ref[3]),
-            "K_norm": float(np.linalg.norm(self.k)),
-            **error_outputs(e),
+            "theta_ref": x_ref[0],
+            "x_ref": x_ref[2],
+            "z_ref": x_ref[3],
+            "K_norm": self._K_norm,
+            **dict(zip(ERROR_OUTPUTS, e, strict=True)),
             "eMe_inner": b.eMe_inner,
             "eMe_outer": b.eMe_outer,
-            "theta_cmd_branch": float(command_pitch_branch(F_X, F_Z, self._weight, p.eps_X, p.eps_Z)),
+            "theta_cmd_branch": float(branch),
         }
         if len(b.h_groups) == 2:
             out["h_e_inner"], out["h_e_outer"] = b.h_groups
         return out
 
     # ---------------------------------------------------------------- advance
+    def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, int, np.ndarray]:
+        """Rows applied to w at each step of length h (cached): the law's (:meth:`BlockLaws.stage_matrix`), then
+        [x_ref; e_tr; r] after half a substep; their number; and the transition of half a substep.
+
+        w = [x_p; x_ref(t); e_tr(t); r] (21): e(tau_j) = x_p - Phi_j x_ref - Gamma_j r, eps(tau_j) = e(tau_j) -
+        Phi_tr,j e_tr (e_tr held for mrac), Phi_j, Gamma_j and Phi_tr,j the exact transitions of (3) and (31).
+        """
+        key = (h, n)
+        hit = self._matrices.get(key)
+        if hit is None:
+            I, Z = np.eye(6), np.zeros((6, 6))
+            E, F = [], []
+            for tau in stage_times(h, n):
+                Phi, Gam = self._ref.transition(tau)
+                Phi_tr = self._tr.transition(tau)[0] if self.laws.pp else I
+                E.append(np.hstack((I, -Phi, Z, -Gam)))
+                F.append(np.hstack((I, -Phi, -Phi_tr, -Gam)))
+            law = self.laws.stage_matrix(np.array(E), np.array(F), rk4_weights(n, h / n))
+            # half a substep of [x_ref; e_tr; r]: (3) with r held, (31) (e_tr held for mrac), r unchanged
+            Phi_r, Gam_r = self._ref.transition(0.5 * h / n)
+            half = np.eye(15)
+            half[:6, :6], half[:6, 12:] = Phi_r, Gam_r
+            if self.laws.pp:
+                half[6:12, 6:12] = self._tr.transition(0.5 * h / n)[0]
+            carry = np.hstack((np.zeros((15, 6)), half))  # w = [x_p; x_ref; e_tr; r] -> after half a substep
+            hit = self._matrices[key] = (np.vstack((law, carry)), len(law), half)
+            if len(self._matrices) > 16:
+                self._matrices.clear()
+        return hit
+
     def advance(self, t: float, h: float) -> None:
         """Integrate x_ref, e_tr and the gains over [t, t + h] with x_p, r and pi held from :meth:`outputs`.
 
-        x_ref and e_tr are stepped exactly; the gains by RK4 on ceil(h / h_max_ctrl) equal substeps. On a
-        BarrierViolation (mrac-pp, h_e <= 0 at an RK4 stage) the state is left at t and the error re-raised.
+        x_ref and e_tr are stepped exactly, half a substep at a time; the gains by RK4 on ceil(h / h_max_ctrl)
+        equal substeps, every stage at once (:meth:`BlockLaws.step`). On a BarrierViolation (mrac-pp,
+        h_e <= 0 at an RK4 stage) the state is left at t and the error re-raised.
         """
         if self._hold is None:
             raise RuntimeError(f"advance(t = {t:g}) needs outputs() at the start of the step")
@@ -224,41 +298,15 @@ class StateTrackingController:
             raise ValueError(f"step h = {h!r}: must be finite and > 0")
         x_p, r, pi_in, pi_out = self._hold
         n = substeps(h, self.params.h_max_ctrl)
-        dt = h / n
-        half = 0.5 * dt
-        laws, pp = self.laws, self.laws.pp
-        stage, rate_g = laws.stage, laws.rate_g
-        neg_gpi = laws.held(pi_in, pi_out)
-        # x_ref (3) and e_tr (31) over a half substep: exact transition matrices (held r)
-        Phi_r, Gam_r = self._ref.transition(half)
-        Phi_t, _ = self._tr.transition(half)
-        g_r = Gam_r @ r
-        x_ref, e_tr, k = self.x_ref, self.e_tr, self.k.copy()
-        kb, kg = k[: N_IN + N_OUT], k[N_IN + N_OUT :]  # views: [K_inner, K_outer] and K_g
-        e0 = x_p - x_ref
-        s0 = stage(e0, e0 - e_tr, neg_gpi)
-        for _ in range(n):
-            # RK4 (k1 .. k4) on the gains; the rates at the midpoint serve k2 and k3, those at the end of this
-            # substep k1 of the next: only V_g (26) of (30) depends on the gains (BlockLaws.stage / rate_g).
-            xr_mid = Phi_r @ x_ref + g_r
-            xr_end = Phi_r @ xr_mid + g_r
-            if pp:
-                et_mid = Phi_t @ e_tr
-                et_end = Phi_t @ et_mid
-            else:
-                et_mid = et_end = e_tr
-            e1, e2 = x_p - xr_mid, x_p - xr_end
-            g1 = rate_g(kg, s0)
-            s1 = stage(e1, e1 - et_mid, neg_gpi)
-            g2 = rate_g(kg + half * g1, s1)
-            g3 = rate_g(kg + half * g2, s1)
-            g4_k = kg + dt * g3
-            s2 = stage(e2, e2 - et_end, neg_gpi)
-            g4 = rate_g(g4_k, s2)
-            kb += (dt / 6.0) * (s0.base + 2.0 * s1.base + 2.0 * s1.base + s2.base)
-            kg += (dt / 6.0) * (g1 + 2.0 * g2 + 2.0 * g3 + g4)
-            x_ref, e_tr, s0 = xr_end, et_end, s2
-        self.x_ref, self.e_tr, self.k = x_ref, e_tr, k
+        matrix, rows, half = self._stage_matrix(h, n)
+        y = matrix @ np.array([*x_p, *self._zeta, *r])
+        dK = self.laws.step(self._K, y[:rows], np.array(pi_in + pi_out), n, h / n)
+        zeta = y[rows:]
+        for _ in range(2 * n - 1):  # (3) and (31) exactly, half a substep at a time
+            zeta = half @ zeta
+        self._K += dK
+        self._gains_moved()
+        self._set_zeta(zeta[:12])
         self.t = t + h
         self.advanced = True
         self._hold = None

@@ -31,6 +31,7 @@ Two properties of the paper's ``alpha`` are kept on purpose (DESIGN.md 1, 13):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
@@ -139,34 +140,56 @@ def thrust_forces(theta: float, T_upper: float, T_lower: float, l: float) -> tup
     return T * math.cos(theta), T * math.sin(theta), l * (T_lower - T_upper)
 
 
-def _rhs(
-    vx: float, vz: float, theta: float, q: float, thrust: float, m_y: float, p: PlantParameters
-) -> tuple[float, float, float, float, float, float]:
-    """(42), (43), (46) on floats: ``(xdot, zdot, xdd, zdd, q, thetadd)`` for the thrust sum and moment."""
-    return _rhs_forces(vx, vz, theta, q, thrust * math.cos(theta), thrust * math.sin(theta), m_y, p)
+FloatRhs = Callable[[float, float, float, float, float, float, float], tuple[float, float, float, float, float, float]]
+
+
+def float_rhs(p: PlantParameters, thrust: float | None, f_x: float, f_z: float, m_y: float) -> FloatRhs:
+    """(42), (43), (46) on floats, ``f(t, x, z, vx, vz, theta, q) -> (xdot, zdot, xdd, zdd, q, thetadd)``.
+
+    With the thrust sum ``thrust`` held, F_X = thrust cos(theta) and F_Z = thrust sin(theta) follow the pitch
+    ((44), (45)); with ``thrust = None`` the forces ``f_x``, ``f_z`` (F_Z > 0 up) are held as given. ``m_y``
+    is the pitch moment of the thrust (47). The parameters are read once, into locals of the closure.
+    """
+    half_rho, S, l, m, I_y = 0.5 * p.rho, p.S, p.l, p.m, p.I_y
+    weight = m * p.g
+    C_l0, C_la, C_d0, C_da, C_m0, C_ma = p.C_l0, p.C_la, p.C_d0, p.C_da, p.C_m0, p.C_ma
+    cos, sin, atan2 = math.cos, math.sin, math.atan2
+
+    def f(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
+        if thrust is None:
+            fx, fz = f_x, f_z
+        else:
+            fx, fz = thrust * cos(theta), thrust * sin(theta)
+        alpha = atan2(vz + 0.0, vx + 0.0)
+        qbar_s = half_rho * (vx * vx + vz * vz) * S
+        lift = qbar_s * (C_l0 + C_la * alpha)
+        drag = qbar_s * (C_d0 + C_da * alpha)
+        m_a = qbar_s * l * (C_m0 + C_ma * alpha)
+        gamma = theta - alpha
+        sg, cg = sin(gamma), cos(gamma)
+        return (
+            vx,
+            vz,
+            (fx - lift * sg - drag * cg) / m,
+            (-fz + weight - lift * cg + drag * sg) / m,
+            q,
+            (m_y - m_a) / I_y,
+        )
+
+    return f
 
 
 def _rhs_forces(
     vx: float, vz: float, theta: float, q: float, f_x: float, f_z: float, m_y: float, p: PlantParameters
 ) -> tuple[float, float, float, float, float, float]:
     """(42), (43), (46) on floats for given propeller forces F_X, F_Z (F_Z > 0 up) and moment M_y."""
-    alpha = math.atan2(vz + 0.0, vx + 0.0)
-    qbar_s = 0.5 * p.rho * (vx * vx + vz * vz) * p.S
-    lift = qbar_s * (p.C_l0 + p.C_la * alpha)
-    drag = qbar_s * (p.C_d0 + p.C_da * alpha)
-    m_a = qbar_s * p.l * (p.C_m0 + p.C_ma * alpha)
-    gamma = theta - alpha
-    sg, cg = math.sin(gamma), math.cos(gamma)
-    xdd = (f_x - lift * sg - drag * cg) / p.m
-    zdd = (-f_z + p.m * p.g - lift * cg + drag * sg) / p.m
-    thetadd = (m_y - m_a) / p.I_y
-    return vx, vz, xdd, zdd, q, thetadd
+    return float_rhs(p, None, f_x, f_z, m_y)(0.0, 0.0, 0.0, vx, vz, theta, q)
 
 
 def derivatives(state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters) -> np.ndarray:
     """Time derivative ``[xdot, zdot, xdd, zdd, q, thetadd]`` of the state: (42), (43), (46)."""
-    _, _, vx, vz, theta, q = (float(v) for v in state)
-    return np.array(_rhs(vx, vz, theta, q, T_upper + T_lower, p.l * (T_lower - T_upper), p))
+    t_u, t_l = float(T_upper), float(T_lower)
+    return np.array(float_rhs(p, t_u + t_l, 0.0, 0.0, p.l * (t_l - t_u))(0.0, *(float(v) for v in state)))
 
 
 def step(
@@ -178,17 +201,12 @@ def step(
     (:func:`fmus.common.integrate.rk4`): the result depends on the
     communication step only through the RK4 truncation error of substeps no
     longer than ``h_max``, and only through round-off when every ``h`` is a
-    multiple of ``h_max``. The right-hand side is :func:`derivatives` on floats
-    (a :class:`~fmus.common.integrate.FloatDerivative`: the same numbers).
+    multiple of ``h_max``. The right-hand side is :func:`float_rhs`
+    (a :class:`~fmus.common.integrate.FloatDerivative`: integrated on floats).
     """
-    t_u = float(T_upper)
-    t_l = float(T_lower)
-    thrust, m_y = t_u + t_l, p.l * (t_l - t_u)
-
-    def floats(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
-        return _rhs(vx, vz, theta, q, thrust, m_y, p)
-
-    return rk4(FloatDerivative(floats), 0.0, np.asarray(state, dtype=float), h, h_max)
+    t_u, t_l = float(T_upper), float(T_lower)
+    f = float_rhs(p, t_u + t_l, 0.0, 0.0, p.l * (t_l - t_u))
+    return rk4(FloatDerivative(f), 0.0, state, h, h_max)
 
 
 def step_forces(
@@ -199,9 +217,5 @@ def step_forces(
     The ``direct-forces`` actuation of the ideal-actuation diagnostic: (42), (43), (46) with the
     propellers' (44), (45), (47) replaced by commanded forces, i.e. no thrust realization. Not a vehicle.
     """
-    f_x, f_z, m_y = float(F_X), float(F_Z), float(M_y)
-
-    def floats(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
-        return _rhs_forces(vx, vz, theta, q, f_x, f_z, m_y, p)
-
-    return rk4(FloatDerivative(floats), 0.0, np.asarray(state, dtype=float), h, h_max)
+    f = float_rhs(p, None, float(F_X), float(F_Z), float(M_y))
+    return rk4(FloatDerivative(f), 0.0, state, h, h_max)

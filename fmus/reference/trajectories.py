@@ -35,6 +35,7 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -113,6 +114,15 @@ BLEND_X = 2.5
 BLEND_Z = 1.0
 
 
+@lru_cache(maxsize=32)
+def _polyline(knots: tuple[tuple[float, float], ...]) -> tuple[list[float], list[float], list[float]]:
+    """Knot times, values and the slope of each segment (0 before the first and after the last knot)."""
+    ts = [k[0] for k in knots]
+    ys = [k[1] for k in knots]
+    slopes = [0.0] + [(ys[i + 1] - ys[i]) / (ts[i + 1] - ts[i]) for i in range(len(ts) - 1)] + [0.0]
+    return ts, ys, slopes
+
+
 def blended_polyline(t: float, knots: Sequence[tuple[float, float]], blend: float) -> tuple[float, float, float]:
     """``(y, dy/dt, d2y/dt2)`` of the polyline through ``knots`` with its corners rounded.
 
@@ -122,9 +132,7 @@ def blended_polyline(t: float, knots: Sequence[tuple[float, float]], blend: floa
     change of slope divided by ``blend``); a corner at ``t = 0`` is kept, since
     the trajectory starts there. The result is continuously differentiable.
     """
-    ts = [k[0] for k in knots]
-    ys = [k[1] for k in knots]
-    slopes = [0.0] + [(ys[i + 1] - ys[i]) / (ts[i + 1] - ts[i]) for i in range(len(ts) - 1)] + [0.0]
+    ts, ys, slopes = _polyline(tuple(knots))
     for i, tc in enumerate(ts):
         s = t - (tc - blend / 2.0)
         if tc > 0.0 and 0.0 <= s < blend:
