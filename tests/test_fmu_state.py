@@ -131,3 +131,55 @@ def test_instances_with_different_parameters_run_side_by_side(fmu_dir: Path, tmp
     np.testing.assert_array_equal(np.array(rows[2.0]), solo[2.0])
     np.testing.assert_array_equal(np.array(rows[3.0]), solo[3.0])
     assert np.max(np.abs(solo[2.0] - solo[3.0])) > 1e-3
+
+
+@pytest.mark.parametrize("spec", CATALOG, ids=lambda s: s.model_identifier)
+def test_state_is_the_models_evolving_state_and_small(spec) -> None:
+    """What a state holds: the port values, the adapter's flags and the model's declared state, nothing built.
+
+    4a9d2cd deep-copied every attribute a model added (the controller's design matrices, ~22 kB serialized);
+    each model now declares its evolving state (model_state): plant state, reference clock, controller gains
+    and reference/transient model states, nothing for the stateless models. Serialized, parameters still at
+    their start values are left out (and restored from the declarations).
+    """
+    import importlib
+
+    cls = getattr(importlib.import_module(f"fmus.{spec.package}.slave"), spec.model_identifier)
+    s = cls(instance_name="x")
+    vr = {name: i for i, name in enumerate(s._names)}
+    for name, value in SETTINGS[spec.model_identifier].items():
+        (s.set_string if isinstance(value, str) else s.set_real)([vr[name]], [value])
+    s.setup_experiment(0.0)
+    s.exit_initialization_mode()
+    outputs = [vr[p.name] for p in cls.PORTS if p.causality == "output" and p.kind == "Real"]
+    for k in range(20):
+        s.get_real(outputs)
+        s.do_step(k * H, H)
+    state = s._get_fmu_state()
+    assert set(state) == {"values", "adapter", "model"}
+    expected = {
+        "QuadBiplane": lambda m: isinstance(m, list) and len(m) == 6,
+        "Reference": lambda m: isinstance(m, float) and m == pytest.approx(20 * H),
+        "ThrustAllocator": lambda m: m is None,
+        "PDController": lambda m: m is None,
+        "MRACController": lambda m: (
+            set(m) == {"controller", "time"}
+            and {k: len(v) for k, v in m["controller"].items() if isinstance(v, list)}
+            == {"x_ref": 6, "e_tr": 6, "k": 45}
+        ),
+    }
+    assert expected[spec.model_identifier](state["model"]), state["model"]
+    blob = s._fmu_state_to_bytes(state)
+    assert len(blob) < 2048, f"{len(blob)} bytes"
+    # the serialized state restores every port value, and continues as the original
+    assert s._fmu_state_from_bytes(blob)["values"] == state["values"]
+    after = []
+    for k in range(20, 25):
+        after.append(s.get_real(outputs))
+        s.do_step(k * H, H)
+    s._set_fmu_state(s._fmu_state_from_bytes(blob))
+    again = []
+    for k in range(20, 25):
+        again.append(s.get_real(outputs))
+        s.do_step(k * H, H)
+    assert again == after

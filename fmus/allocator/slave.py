@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import operator
+
 from ..common.slave import PortSlave
 from .allocation import allocate
 from .ports import INPUTS, PORTS
 
-_INPUT_NAMES = tuple(p.name for p in INPUTS)  # F_X, F_Z, M_y, theta_cmd, theta: allocate()'s order
+_INPUTS = operator.itemgetter(*(p.name for p in INPUTS))  # F_X, F_Z, M_y, theta_cmd, theta: allocate()'s order
 
 
 class ThrustAllocator(PortSlave):
@@ -23,6 +25,5 @@ class ThrustAllocator(PortSlave):
 
     def evaluate(self) -> None:
         v = self.values
-        inputs = [float(v[name]) for name in _INPUT_NAMES]  # type: ignore[arg-type]
-        t_u, t_l, t_hat, case = allocate(*inputs, self.l, self.theta_max, self.large_error_thrust)
+        t_u, t_l, t_hat, case = allocate(*_INPUTS(v), self.l, self.theta_max, self.large_error_thrust)
         v["T_upper"], v["T_lower"], v["T_hat"], v["case_63"] = t_u, t_l, t_hat, float(case)

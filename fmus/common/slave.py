@@ -16,21 +16,24 @@ A model subclasses :class:`PortSlave`, declares ``PORTS`` (see
 
 The port values live in ``self.values`` (name -> value). Value references are
 batched: one ``fmi2GetReal`` call reads any number of outputs with one
-evaluation.
+evaluation; the name lookups of a batch are made once and kept (the master
+sends the same batch at every step), so a call costs about what pythonfmu's
+own round trip costs (bench/pythonfmu_floor.py).
 
 FMU state (fmi2GetFMUstate / fmi2SetFMUstate / serialization) saves the port
-values, the adapter's flags and every attribute a model adds after
-``PortSlave.__init__`` (integrator state, adaptive gains, reference models),
-deep-copied; serialization uses pickle, so a state deserializes into an
-instance of the same FMU build.
+values, the adapter's flags and the model's evolving state, which each model
+declares with :meth:`PortSlave.model_state` / :meth:`PortSlave.set_model_state`
+(integrator state, adaptive gains, reference-model states: plain numbers and
+lists, not the model's design); serialization uses pickle, so a state
+deserializes into an instance of the same FMU build.
 """
 
 from __future__ import annotations
 
-import copy
 import math
 import operator
 import pickle
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
@@ -65,7 +68,11 @@ class PortSlave(Fmi2Slave):
         self._is_input = {p.name: p.causality == INPUT for p in self.PORTS}
         self._is_parameter = {p.name: p.causality == PARAMETER for p in self.PORTS}
         self._input_values = operator.itemgetter(*self._input_names) if self._input_names else None
-        self._readers: dict[tuple[int, ...], Any] = {}  # value references -> itemgetter of their names
+        self._readers: dict[tuple[int, ...], Callable[[dict[str, Value]], list]] = {}  # vrs -> reader of a batch
+        self._writers: dict[tuple[int, ...], tuple[str, ...] | None] = {}  # vrs -> names, if all are Real inputs
+        self._is_real_input = {p.name: p.causality == INPUT and p.kind == "Real" for p in self.PORTS}
+        parameters = tuple(p.name for p in self.PORTS if p.causality == PARAMETER)
+        self._parameters_of = operator.itemgetter(*parameters) if parameters else (lambda values: ())
         self._dirty = True
         self._ready = False
         self._initialized = False
@@ -74,8 +81,6 @@ class PortSlave(Fmi2Slave):
         self.start_time = 0.0
         for port in self.PORTS:
             self._register(port)
-        # Everything set so far belongs to pythonfmu or this adapter; later attributes are model state.
-        self._fixed_attributes = frozenset(self.__dict__) | {"_fixed_attributes"}
 
     def _register(self, port: Port) -> None:
         name = port.name
@@ -106,6 +111,19 @@ class PortSlave(Fmi2Slave):
 
     def advance(self, t: float, h: float) -> None:
         """Advance the internal state from ``t`` to ``t + h`` with the inputs held."""
+
+    def model_state(self) -> object:
+        """The model's evolving state, for FMU state: new plain numbers and lists; None for a stateless model.
+
+        Only what :meth:`advance` changes: the rest is rebuilt from the parameters by :meth:`setup`.
+        """
+        return None
+
+    def set_model_state(self, state: object) -> None:
+        """Restore a :meth:`model_state` into a model built from the same parameters.
+
+        Copy what you keep: a saved state may be set again later.
+        """
 
     # -------------------------------------------------------------- FMI calls
     def setup_experiment(
@@ -194,13 +212,28 @@ class PortSlave(Fmi2Slave):
             self._refresh()
         key = tuple(vrs)
         reader = self._readers.get(key)
-        if reader is None:  # the same references come at every step: one itemgetter per batch
+        if reader is None:  # the same references come at every step: one reader per batch
             if len(self._readers) > 64:
                 self._readers.clear()
-            reader = self._readers[key] = operator.itemgetter(*(self._names[vr] for vr in key)) if key else None
-        if reader is None:
-            return []
-        return [float(v) for v in _as_tuple(reader(self.values))]  # type: ignore[arg-type]
+            reader = self._readers[key] = self._reader(key)
+        return reader(self.values)
+
+    def _reader(self, vrs: tuple[int, ...]) -> Callable[[dict[str, Value]], list]:
+        """A function of ``self.values`` returning the values of ``vrs`` as a list of floats.
+
+        The models store their outputs as Python floats (evaluate), so one itemgetter call reads the batch.
+        """
+        names = [self._names[vr] for vr in vrs]
+        real = all(isinstance(self.values[n], float) or self._is_parameter[n] for n in names)
+        if not names:
+            return lambda values: []
+        if len(names) == 1:
+            name = names[0]
+            return (lambda values: [values[name]]) if real else (lambda values: [float(values[name])])  # type: ignore[arg-type]
+        getter = operator.itemgetter(*names)
+        if real:
+            return lambda values: list(getter(values))
+        return lambda values: [float(v) for v in getter(values)]  # type: ignore[arg-type]
 
     def get_string(self, vrs: list[int]) -> list[str]:
         return [str(self.values[self._names[vr]]) for vr in vrs]
@@ -217,7 +250,7 @@ class PortSlave(Fmi2Slave):
 
     def _set(self, vrs: list[int], values: list[Value], cast: type) -> None:
         names, store, is_input = self._names, self.values, self._is_input
-        for vr, value in zip(vrs, values, strict=False):
+        for vr, value in zip(vrs, values, strict=True):
             name = names[vr]
             store[name] = cast(value)
             if is_input[name]:
@@ -227,6 +260,17 @@ class PortSlave(Fmi2Slave):
                 self.refusal = None
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
+        key = tuple(vrs)
+        names = self._writers.get(key, ())
+        if names == ():  # first time for this batch: are they all Real inputs?
+            if len(self._writers) > 64:
+                self._writers.clear()
+            batch = tuple(self._names[vr] for vr in key) if all(0 <= vr < len(self._names) for vr in key) else None
+            names = self._writers[key] = batch if batch and all(self._is_real_input[n] for n in batch) else None
+        if names is not None and len(values) == len(names):  # what _set does for inputs, in one update
+            self.values.update(zip(names, map(float, values), strict=True))
+            self._dirty = True
+            return
         self._set(vrs, values, float)  # type: ignore[arg-type]
 
     def set_integer(self, vrs: list[int], values: list[int]) -> None:
@@ -242,25 +286,37 @@ class PortSlave(Fmi2Slave):
     _ADAPTER_STATE = ("_dirty", "_ready", "_initialized", "start_time", "refusal")
 
     def _get_fmu_state(self) -> dict[str, Any]:
-        model = {k: v for k, v in self.__dict__.items() if k not in self._fixed_attributes}
+        """Every port value, the adapter's flags and the model's evolving state (:meth:`model_state`)."""
         return {
             "values": dict(self.values),
             "adapter": {k: getattr(self, k) for k in self._ADAPTER_STATE},
-            "model": copy.deepcopy(model),
+            "model": self.model_state() if self._ready else None,
         }
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        saved = state["values"]
+        parameters = self._parameters_of
+        same = self._ready and parameters(self.values) == parameters(saved)
         self.values.clear()  # keep the dictionary: the registered getters hold it
-        self.values.update(state["values"])
+        self.values.update(saved)
+        if state["model"] is not None and not same:  # a model built from other parameters: build it again
+            self._ready, self.refusal = False, None
+            self._ensure_ready()
         for k, v in state["adapter"].items():
             setattr(self, k, v)
-        for k, v in copy.deepcopy(state["model"]).items():  # the saved state may be set again later
-            setattr(self, k, v)
+        if state["model"] is not None:
+            self.set_model_state(state["model"])
+        self._dirty = True
 
-    @staticmethod
-    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
-        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+    @classmethod
+    def _fmu_state_to_bytes(cls, state: dict[str, Any]) -> bytes:
+        """The state, pickled, without the parameters that hold their start values (most of them)."""
+        starts = {p.name: p.start for p in cls.PORTS if p.causality == PARAMETER}
+        values = {k: v for k, v in state["values"].items() if k not in starts or v != starts[k]}
+        return pickle.dumps({**state, "values": values}, protocol=pickle.HIGHEST_PROTOCOL)
 
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
-        return pickle.loads(state)  # noqa: S301 - bytes this FMU serialized itself
+    @classmethod
+    def _fmu_state_from_bytes(cls, state: bytes) -> dict[str, Any]:
+        loaded = pickle.loads(state)  # noqa: S301 - bytes this FMU serialized itself
+        starts = {p.name: p.start for p in cls.PORTS if p.causality == PARAMETER}
+        return {**loaded, "values": {**starts, **loaded["values"]}}

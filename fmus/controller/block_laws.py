@@ -122,6 +122,7 @@ class BlockLaws:
         self._pi_mask = np.zeros((N_PI, 3))  # the blocks of K_inner (column 1) and K_outer (columns 2-3) in K
         self._pi_mask[:N_IN, 0], self._pi_mask[N_IN:, 1:] = 1.0, 1.0
         self._inverse_Gamma_g = 1.0 / np.asarray(self.Gamma_g, float)  # the inner product of V_g (26)
+        self._no_K_g = np.zeros((6, 3))
 
     # ------------------------------------------------------------------ gains
     def initial_gains(self, design: StateTrackingDesign, p: ControllerParams) -> np.ndarray:
@@ -224,12 +225,10 @@ class BlockLaws:
         ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``pi`` = [pi_in; pi_out] (16). Raises
         BarrierViolation if h_e <= 0 at a stage point (:mod:`.held_step`).
         """
-        dK = np.zeros((N_PI + 6, 3))
         if not self.pp:  # (8): d/dt K_hat = -Gamma pi e^T P B, e linear in w at every stage point
-            s = y
+            s, dK_g = y, self._no_K_g
         else:
             D = K[N_PI:] - self._mask_K_e
             args = (self.groups, self.blocks, self._inverse_Gamma_g, self._violation, n, dt)
-            s, dK[N_PI:] = barrier_step(self._forms, y, D, *args)
-        dK[:N_PI] = np.multiply.outer(self._Gamma_pi * pi, s) * self._pi_mask
-        return dK
+            s, dK_g = barrier_step(self._forms, y, D, *args)
+        return np.concatenate(((self._Gamma_pi * pi)[:, None] * (self._pi_mask * s), dK_g))

@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from functools import lru_cache, partial
+from functools import lru_cache
+from operator import mul
 from typing import NamedTuple
 
 import numpy as np
@@ -178,30 +179,27 @@ def barrier_rows(
     return hs, out, total
 
 
-def rk4_rank_one(
-    n0: float, p: list[float], G: Callable[[int, int], float], c: Sequence[float], n: int, dt: float
-) -> list[float]:
+def rk4_rank_one(n0: float, p: list[float], G: list[list[float]], c: Sequence[float], n: int, dt: float) -> list[float]:
     """RK4 of D' = c(tau) ||D|| O(tau) over n substeps, on the coefficients of D in the basis O_j = O(tau_j).
 
     Every RK4 stage is D(t_i) + s O_j, and D(t_i) = D(t) + sum_j beta_j O_j, so with ``n0`` = ||D(t)||^2,
-    ``p[j]`` = <D(t), O_j> and ``G(j, l)`` = <O_j, O_l> (the inner product of the norm; the last substep
-    asks only for G(j, j)) every norm is a scalar quadratic form; ``c[j]`` = c(tau_j). Returns beta
-    (2n + 1 entries): D(t + h) = D(t) + sum_j beta_j O_j. The norm is sqrt(max(., 0)), as
-    :func:`.laws.lyapunov_g`.
+    ``p[j]`` = <D(t), O_j> and ``G[j][l]`` = <O_j, O_l> (the inner product of the norm; the last substep reads
+    only G[j][j]) every norm is a scalar quadratic form; ``c[j]`` = c(tau_j). Returns beta (2n + 1 entries):
+    D(t + h) = D(t) + sum_j beta_j O_j. The norm is sqrt(max(., 0)), as :func:`.laws.lyapunov_g`.
     """
     beta = [0.0] * (2 * n + 1)
     nd, pd = n0, list(p)  # ||D(t_i)||^2 and <D(t_i), O_j>
     half, sixth, sqrt = 0.5 * dt, dt / 6.0, math.sqrt
     for i in range(n):
         a, m, b = 2 * i, 2 * i + 1, 2 * i + 2
-        Gaa, Gmm = G(a, a), G(m, m)
+        Ga, Gm, Gb = G[a], G[m], G[b]
         c1 = c[a] * sqrt(max(nd, 0.0))
         s = half * c1
-        c2 = c[m] * sqrt(max(nd + (2.0 * pd[a] + s * Gaa) * s, 0.0))
+        c2 = c[m] * sqrt(max(nd + (2.0 * pd[a] + s * Ga[a]) * s, 0.0))
         s = half * c2
-        c3 = c[m] * sqrt(max(nd + (2.0 * pd[m] + s * Gmm) * s, 0.0))
+        c3 = c[m] * sqrt(max(nd + (2.0 * pd[m] + s * Gm[m]) * s, 0.0))
         s = dt * c3
-        c4 = c[b] * sqrt(max(nd + (2.0 * pd[m] + s * Gmm) * s, 0.0))
+        c4 = c[b] * sqrt(max(nd + (2.0 * pd[m] + s * Gm[m]) * s, 0.0))
         da, dm, db = sixth * c1, sixth * 2.0 * (c2 + c3), sixth * c4
         beta[a] += da
         beta[m] += dm
@@ -209,12 +207,11 @@ def rk4_rank_one(
         if i == n - 1:
             break
         # D(t_{i+1}) = D(t_i) + da O_a + dm O_m + db O_b: its norm and its products with the later O_j
-        Gam, Gab, Gmb, Gbb = G(a, m), G(a, b), G(m, b), G(b, b)
         nd += 2.0 * (da * pd[a] + dm * pd[m] + db * pd[b]) + (
-            da * (da * Gaa + 2.0 * (dm * Gam + db * Gab)) + dm * (dm * Gmm + 2.0 * db * Gmb) + db * db * Gbb
+            da * (da * Ga[a] + 2.0 * (dm * Ga[m] + db * Ga[b])) + dm * (dm * Gm[m] + 2.0 * db * Gm[b]) + db * db * Gb[b]
         )
         for j in range(b, 2 * n + 1):
-            pd[j] += da * G(a, j) + dm * G(m, j) + db * G(b, j)
+            pd[j] += da * Ga[j] + dm * Gm[j] + db * Gb[j]
     return beta
 
 
@@ -240,36 +237,28 @@ def rank_one_increment(
     integrates, and the increment of a block is sum_j beta_j O_j = (Gamma_g E)_I^T (beta * R_C).
     """
     E, GE = forms.errors(Y)
+    R = np.array(rows)
     ED = (E @ K_g_error).tolist()  # e_j^T D, by column
     column_norm = (inverse_Gamma_g @ (K_g_error * K_g_error)).tolist()
     first = 2 * len(hs[0])  # e_I^T Gamma_g e_I of block k is quadratic[j][first + k]
-    cross: dict[int, list[list[float]]] = {}  # e_j,I^T Gamma_g e_l,I of block k, when a substep follows
-
-    def gram(mine: list[tuple[int, Block]], j: int, l: int) -> float:
-        """<O_j, O_l> over the blocks ``mine``."""
-        total = 0.0
-        for k, b in mine:
-            if j == l:
-                e_gamma_e = quadratic[j][first + k]
-            else:
-                if k not in cross:
-                    cross[k] = (GE[:, b.rows] @ E[:, b.rows].T).tolist()
-                e_gamma_e = cross[k][j][l]
-            rj, rl = rows[j], rows[l]
-            total += e_gamma_e * sum([rj[c] * rl[c] for c in range(b.columns.start, b.columns.stop)])
-        return total
-
-    dK = np.zeros_like(K_g_error)
+    points = range(len(rows))
+    whole = len(blocks) == 1 and blocks[0].rows.start == 0 and blocks[0].rows.stop == E.shape[1]
+    dK = None if whole else np.zeros_like(K_g_error)
     for g in range(len(hs[0])):
-        mine = [(k, b) for k, b in enumerate(blocks) if b.group == g]
-        columns = [c for _, b in mine for c in range(b.columns.start, b.columns.stop)]
-        n0 = sum([column_norm[c] for c in columns])
-        p = [sum([r[c] * ed[c] for c in columns]) for r, ed in zip(rows, ED, strict=True)]
-        beta = rk4_rank_one(n0, p, partial(gram, mine), [-2.0 / h[g] for h in hs], n, dt)
-        for _, b in mine:
-            C = range(b.columns.start, b.columns.stop)
-            weighted = np.array([[bj * r[c] for c in C] for bj, r in zip(beta, rows, strict=True)])
-            dK[b.rows, b.columns] = GE[:, b.rows].T @ weighted
+        mine = [(k, b.rows, b.columns) for k, b in enumerate(blocks) if b.group == g]
+        n0 = sum([sum(column_norm[C]) for _, _, C in mine])
+        p = [sum([sum(map(mul, rows[j][C], ED[j][C])) for _, _, C in mine]) for j in points]
+        G = [[0.0] * len(rows) for _ in points]
+        for j in points:  # the diagonal, from the quadratic forms (all that one substep reads)
+            G[j][j] = sum([quadratic[j][first + k] * sum(map(mul, rows[j][C], rows[j][C])) for k, _, C in mine])
+        if n > 1:
+            G = sum((GE[:, I] @ E[:, I].T) * (R[:, C] @ R[:, C].T) for _, I, C in mine).tolist()
+        beta = rk4_rank_one(n0, p, G, [-2.0 / h[g] for h in hs], n, dt)
+        for _, I, C in mine:
+            increment = (GE[:, I].T * beta) @ R[:, C]
+            if dK is None:
+                return increment
+            dK[I, C] = increment
     return dK
 
 

@@ -56,6 +56,7 @@ class OutputLaws:
         self.blocks = (Block(slice(0, 9), slice(0, 3), 0),)
         self._inverse_Gamma_g = 1.0 / np.asarray(self.Gamma_g, float)
         self._forms: StageForms | None = None
+        self._no_K_g = np.zeros((9, 3))
 
     def initial_gains(self, design: OutputTrackingDesign, p: OutputParams) -> np.ndarray:
         """K~(t0) = K_hat0_scale K~_nominal; K~_g(t0) = K_g0_scale K~_e ("mrac-pp-output") or 0.
@@ -129,11 +130,9 @@ class OutputLaws:
         ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``pi`` the regressor (15) held.
         Raises BarrierViolation if h_e <= 0 at a stage point (:mod:`.held_step`).
         """
-        dK = np.zeros((19, 3))
         if self._forms is None or not self.pp:  # (16): d/dt K~ = sign Gamma~ pi e~^T P_y B~
-            s = y
+            s, dK_g = y, self._no_K_g
         else:
             args = (self.groups, self.blocks, self._inverse_Gamma_g, self._violation, n, dt)
-            s, dK[10:] = barrier_step(self._forms, y, K[10:] - self.K_e, *args)
-        dK[:10] = np.multiply.outer((self.sign * self.Gamma) * pi, s)
-        return dK
+            s, dK_g = barrier_step(self._forms, y, K[10:] - self.K_e, *args)
+        return np.concatenate(((self.sign * self.Gamma * pi)[:, None] * s, dK_g))

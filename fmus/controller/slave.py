@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import operator
 from typing import Any
 
 from pythonfmu.enums import Fmi2Status
@@ -18,7 +19,11 @@ from .state_tracking import ERROR_OUTPUTS, OUTPUTS, PLANT_INPUTS, REFERENCE_INPU
 #: The augmented error e~ (12), (13) of the output laws; [0_3; e] for the state-tracking laws.
 E_TILDE = tuple(f"e_tilde[{k + 1}]" for k in range(9))
 
-_STATE_KEY = "__mrac_controller_state__"
+_OUTPUT_VALUES = operator.itemgetter(*OUTPUTS)
+_E_TILDE_VALUES = operator.itemgetter(*E_TILDE)
+_ERROR_VALUES = operator.itemgetter(*ERROR_OUTPUTS)
+_PLANT_VALUES = operator.itemgetter(*PLANT_INPUTS)
+_REFERENCE_VALUES = operator.itemgetter(*REFERENCE_INPUTS)
 
 
 class MRACController(PortSlave):
@@ -40,11 +45,11 @@ class MRACController(PortSlave):
         self._time = 0.0
         self._parameter_names = tuple(p.name for p in PORTS if p.causality == PARAMETER)
 
-    def _plant(self) -> list[float]:
-        return [float(self.values[n]) for n in PLANT_INPUTS]  # type: ignore[arg-type]
+    def _plant(self) -> tuple[float, ...]:
+        return _PLANT_VALUES(self.values)  # type: ignore[no-any-return]
 
-    def _reference(self) -> list[float]:
-        return [float(self.values[n]) for n in REFERENCE_INPUTS]  # type: ignore[arg-type]
+    def _reference(self) -> tuple[float, ...]:
+        return _REFERENCE_VALUES(self.values)  # type: ignore[no-any-return]
 
     def setup(self) -> None:
         values = {n: self.values[n] for n in self._parameter_names}
@@ -92,14 +97,12 @@ class MRACController(PortSlave):
         if not ctrl.advanced:  # the host may set the initial inputs after initialization
             ctrl.start(self.start_time, self._plant())
         out = ctrl.outputs(self._time, self._plant(), self._reference())
-        for name in OUTPUTS:
-            self.values[name] = out[name]
+        values = self.values
+        values.update(zip(OUTPUTS, _OUTPUT_VALUES(out), strict=True))
         if E_TILDE[0] in out:
-            for name in E_TILDE:
-                self.values[name] = out[name]
-        else:
-            for name, value in zip(E_TILDE, (0.0, 0.0, 0.0, *(out[n] for n in ERROR_OUTPUTS)), strict=True):
-                self.values[name] = value
+            values.update(zip(E_TILDE, _E_TILDE_VALUES(out), strict=True))
+        else:  # [0_3; e] for the state-tracking laws
+            values.update(zip(E_TILDE, (0.0, 0.0, 0.0, *_ERROR_VALUES(out)), strict=True))
 
     def advance(self, t: float, h: float) -> None:
         self._time = t
@@ -116,20 +119,15 @@ class MRACController(PortSlave):
             self.log(f"MRACController: t = {current_time:g} s: {exc}", Fmi2Status.error)
             return False
 
-    # FMU state: the registered variables plus the controller's internal arrays (gains, models).
-    def _get_fmu_state(self) -> dict[str, Any]:
-        state = super()._get_fmu_state()
-        if self.controller is not None:
-            state[_STATE_KEY] = {"controller": self.controller.get_state(), "time": self._time}
-        return state
+    # FMU state: the controller's evolving state (gains, reference and transient models, integral) and its clock.
+    def model_state(self) -> dict[str, Any] | None:
+        if self.controller is None:
+            return None
+        return {"controller": self.controller.get_state(), "time": self._time}
 
-    def _set_fmu_state(self, state: dict[str, Any]) -> None:
-        state = dict(state)
-        inner = state.pop(_STATE_KEY, None)
-        super()._set_fmu_state(state)
-        if inner is not None:
-            self._ensure_ready()
-            assert self.controller is not None
-            self.controller.set_state(inner["controller"])
-            self._time = float(inner["time"])
-        self._dirty = True
+    def set_model_state(self, state: object) -> None:
+        if state is None:
+            return
+        assert self.controller is not None and isinstance(state, dict)
+        self.controller.set_state(state["controller"])
+        self._time = float(state["time"])

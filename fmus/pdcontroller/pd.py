@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 
 @dataclass(frozen=True)
@@ -50,8 +51,7 @@ class PDGains:
             raise ValueError(f"a_max = {self.a_max} must be in [0, g) so that F_Z > 0")
 
 
-@dataclass(frozen=True)
-class PDOutputs:
+class PDOutputs(NamedTuple):
     """What the controller commands at one communication point, and its tracking errors."""
 
     F_X: float

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import operator
+
 from ..common.slave import PortSlave
-from .pd import PDGains, pd_control
+from .pd import PDGains, PDOutputs, pd_control
 from .ports import GAIN_NAMES, PORTS
 
-_PLANT = ("x", "z", "vx", "vz", "theta", "q")
-_REFERENCE = ("x_user", "z_user", "vx_user", "vz_user", "ax_user", "az_user")
-_OUTPUTS = ("F_X", "F_Z", "M_y", "theta_cmd", "e_x", "e_z", "e_theta")
+_PLANT = operator.itemgetter("x", "z", "vx", "vz", "theta", "q")
+_REFERENCE = operator.itemgetter("x_user", "z_user", "vx_user", "vz_user", "ax_user", "az_user")
 
 
 class PDController(PortSlave):
@@ -22,8 +23,5 @@ class PDController(PortSlave):
 
     def evaluate(self) -> None:
         v = self.values
-        plant = tuple(float(v[n]) for n in _PLANT)  # type: ignore[arg-type]
-        reference = tuple(float(v[n]) for n in _REFERENCE)  # type: ignore[arg-type]
-        out = pd_control(plant, reference, self.gains)  # type: ignore[arg-type]
-        for name in _OUTPUTS:
-            v[name] = getattr(out, name)
+        out = pd_control(_PLANT(v), _REFERENCE(v), self.gains)
+        v.update(zip(PDOutputs._fields, out, strict=True))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.slave import PortSlave
-from .dynamics import STATE_NAMES, PlantParameters, aero, initial_state, step, step_forces
+from .dynamics import STATE_NAMES, Aero, PlantParameters, aero, initial_state, step, step_forces
 from .ports import INITIAL, PHYSICAL, PORTS
 
 
@@ -23,11 +23,9 @@ class QuadBiplane(PortSlave):
         self.direct = v["actuation"] == "direct-forces"
 
     def evaluate(self) -> None:
-        v, s = self.values, self.state
-        for i, name in enumerate(STATE_NAMES):
-            v[name] = float(s[i])
-        a = aero(s, self.params)
-        v["alpha"], v["gamma"], v["L"], v["D"], v["M_a"] = a
+        v = self.values
+        v.update(zip(STATE_NAMES, self.state.tolist(), strict=True))
+        v.update(zip(Aero._fields, aero(self.state, self.params), strict=True))
 
     def advance(self, t: float, h: float) -> None:
         v = self.values
@@ -36,3 +34,9 @@ class QuadBiplane(PortSlave):
             self.state = step_forces(self.state, *forces, self.params, h, self.h_max)
             return
         self.state = step(self.state, float(v["T_upper"]), float(v["T_lower"]), self.params, h, self.h_max)  # type: ignore[arg-type]
+
+    def model_state(self) -> list[float]:
+        return self.state.tolist()
+
+    def set_model_state(self, state: object) -> None:
+        self.state = np.array(state, dtype=float)

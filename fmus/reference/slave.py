@@ -21,9 +21,13 @@ class Reference(PortSlave):
         self.time = self.start_time
 
     def evaluate(self) -> None:
-        v = self.values
-        for name, value in zip(_OUTPUT_NAMES, self.trajectory(self.time), strict=True):
-            v[name] = value
+        self.values.update(zip(_OUTPUT_NAMES, map(float, self.trajectory(self.time)), strict=True))
 
     def advance(self, t: float, h: float) -> None:
         self.time = t + h
+
+    def model_state(self) -> float:
+        return self.time
+
+    def set_model_state(self, state: object) -> None:
+        self.time = float(state)  # type: ignore[arg-type]

@@ -1,0 +1,94 @@
+"""The speed-ups of issue #12 keep the trajectories of 4a9d2cd's model code.
+
+Reference data: tests/data/baseline_4a9d2cd.npz, written by ``python bench/baseline_trajectories.py`` from that
+commit's own fmus/ and cosim/ (git archive, run in a child process); it holds every recorded signal at every
+25th (V.A) / 100th (V.B) / 200th (V.B diagnostic) step and at the last 20 steps, with each signal's range over
+the whole run. Covered here:
+
+- the parts whose arithmetic did not change (the plant's RK4 step with thrusts and with direct forces, the
+  allocation (62)-(64), the reference trajectories, the estimated aerodynamics): identical to the bit;
+- Sec V.A (mrac-pp, reproduction preset, 0-50 s at 5 ms, the floor), Sec V.B (mrac-pp-output, reproduction
+  preset, 1 ms, to its stop at 11.51 s, the in-process engine) and the V.B ideal-actuation diagnostic over
+  0-20 s: the same number of steps, the same stop, and every signal within 1e-9 of its range
+  (max |new - old| / (max - min of old), the range taken at least 1e-12: a signal that holds only round-off,
+  such as e_q at hover, +-3e-16, is measured against that floor).
+
+The whole 95 s diagnostic is compared by ``python bench/floor_speedup.py --cases vb1-ideal`` (minutes of the old
+code), and V.A at 1 ms by its ``va1`` case; both print the same distance.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim import runner
+from cosim.floor import run_floor
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data" / "baseline_4a9d2cd.npz"
+TOLERANCE = 1e-9
+FLOOR = 1e-12
+
+sys.path.insert(0, str(ROOT / "bench"))
+import baseline_trajectories as gen  # noqa: E402
+
+pytestmark = pytest.mark.skipif(not DATA.exists(), reason=f"{DATA} missing: run bench/baseline_trajectories.py")
+
+
+@pytest.fixture(scope="module")
+def baseline() -> dict[str, np.ndarray]:
+    with np.load(DATA) as f:
+        return {k: f[k] for k in f.files}
+
+
+def _meta(baseline: dict[str, np.ndarray]) -> dict:
+    return json.loads(str(baseline["meta"]))
+
+
+def test_unchanged_arithmetic_is_identical_to_the_bit(baseline: dict[str, np.ndarray], tmp_path: Path) -> None:
+    out = tmp_path / "parts.npz"
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    subprocess.run(
+        [sys.executable, "-c", gen.PARTS_CHILD, str(out), str(_meta(baseline)["seed"])], env=env, cwd=ROOT, check=True
+    )
+    with np.load(out) as now:
+        names = [k.removeprefix("parts/") for k in baseline if k.startswith("parts/")]
+        assert sorted(names) == sorted(now.files)
+        for name in names:
+            np.testing.assert_array_equal(now[name], baseline[f"parts/{name}"], err_msg=name)
+
+
+def _run(name: str) -> object:
+    scenario, law, step, stop, engine, diagnostic, _ = gen.RUNS[name]
+    run = runner.prepare(scenario=scenario, law=law, stop_time=stop, step=step, diagnostic=diagnostic)
+    if engine == "floor":
+        return run_floor(run.system, run.stop_time, run.step)
+    return runner.simulate(run, Path("."), engine="inprocess")
+
+
+@pytest.mark.parametrize("name", list(gen.RUNS))
+def test_every_signal_stays_within_1e_9_of_its_range(baseline: dict[str, np.ndarray], name: str) -> None:
+    meta = _meta(baseline)["runs"][name]
+    res = _run(name)
+    assert len(res.time) - 1 == meta["steps"], "the run stops at another step"
+    assert res.completed == meta["completed"]
+    if not res.completed:
+        assert res.stop_reason == meta["reason"]
+    rows = baseline[f"{name}/rows"]
+    np.testing.assert_array_equal(res.time[rows], baseline[f"{name}/time"])
+    assert list(res.columns) == meta["columns"]
+    worst = {}
+    for c in meta["columns"]:
+        scale = max(float(baseline[f"{name}/range/{c}"]), FLOOR)
+        worst[c] = float(np.max(np.abs(res[c][rows] - baseline[f"{name}/{c}"]))) / scale
+    bad = {c: d for c, d in worst.items() if not d <= TOLERANCE}
+    assert not bad, f"{name}: signals beyond {TOLERANCE:g} of their range: {bad}"
+    moved = [c for c in meta["columns"] if float(baseline[f"{name}/range/{c}"]) > 1.0]
+    assert moved, "the run does not move: the comparison would prove nothing"
