@@ -24,6 +24,7 @@ import os
 import subprocess
 import sys
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +56,29 @@ else:
 np.savez(case["out"], time=res.time, **{c: res[c] for c in res.columns})
 print(json.dumps({"completed": bool(res.completed), "reason": res.stop_reason}))
 """
+
+#: Smallest range a signal is measured against (SI units): a signal that stays within 1e-12 of a constant
+#: (e_q at hover, say: +-3e-16) holds only round-off, which any change of the order of operations moves.
+FLOOR = 1e-12
+
+#: Signals that are angles of the velocity (alpha = atan2(zdot, xdot), gamma = theta - alpha): compared on the
+#: circle (+pi and -pi are one direction; DESIGN.md 13: alpha jumps by 2 pi with xdot < 0), and only where the
+#: speed is above :data:`FLOOR`: at hover the velocity is round-off (1e-32 m/s) and its direction none.
+ANGLES = frozenset({"plant.alpha", "plant.gamma"})
+
+
+def speed(signals: Mapping[str, np.ndarray]) -> np.ndarray:
+    """|v| = sqrt(xdot^2 + zdot^2) of the plant, per row: where :data:`ANGLES` are defined."""
+    return np.hypot(signals["plant.vx"], signals["plant.vz"])
+
+
+def deviation(name: str, old: np.ndarray, new: np.ndarray, scale: float, v_old: np.ndarray) -> float:
+    """max |new - old| / scale of signal ``name``; an angle of :data:`ANGLES` on the circle where ``v_old`` > FLOOR."""
+    d = np.asarray(new, dtype=float) - np.asarray(old, dtype=float)
+    if name in ANGLES:
+        d = np.where(v_old > FLOOR, np.remainder(d + np.pi, 2.0 * np.pi) - np.pi, 0.0)
+    return float(np.max(np.abs(d))) / scale
+
 
 #: Inputs of the unchanged parts: fixed by a seed, so the test regenerates them.
 SEED = 12

@@ -30,6 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline_trajectories import FLOOR, deviation, speed  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "4a9d2cd"
 
@@ -40,10 +43,6 @@ CASES: dict[str, tuple[str, str, float, float, str, str | None]] = {
     "vb1": ("output-tracking", "mrac-pp-output", 0.001, 95.0, "inprocess", None),
     "vb1-ideal": ("output-tracking", "mrac-pp-output", 0.001, 95.0, "inprocess", "ideal-actuation"),
 }
-
-#: Smallest range a signal is measured against (SI units): a signal that stays within 1e-12 of a constant
-#: (e_q at hover, say: +-3e-16) holds only round-off, which any change of the order of operations moves.
-FLOOR = 1e-12
 
 CHILD = """
 import json, sys, time
@@ -86,12 +85,13 @@ def distance(old: Path, new: Path) -> tuple[float, str, int, int]:
     a, b = np.load(old), np.load(new)
     n = min(len(a["time"]), len(b["time"]))
     worst, name = 0.0, ""
+    v_old = speed({c: a[c][:n] for c in ("plant.vx", "plant.vz")})
     for c in a.files:
         if c == "time" or c not in b.files:
             continue
         x, y = a[c][:n], b[c][:n]
         scale = max(float(np.ptp(x)), FLOOR)
-        d = float(np.max(np.abs(x - y))) / scale
+        d = deviation(c, x, y, scale, v_old)
         if not d <= worst:
             worst, name = d, c
     return worst, name, len(a["time"]), len(b["time"])

@@ -11,7 +11,9 @@ the whole run. Covered here:
   preset, 1 ms, to its stop at 11.51 s, the in-process engine) and the V.B ideal-actuation diagnostic over
   0-20 s: the same number of steps, the same stop, and every signal within 1e-9 of its range
   (max |new - old| / (max - min of old), the range taken at least 1e-12: a signal that holds only round-off,
-  such as e_q at hover, +-3e-16, is measured against that floor).
+  such as e_q at hover, +-3e-16, is measured against that floor). alpha and gamma are compared on the circle
+  where the speed is above 1e-12 m/s (``baseline_trajectories.deviation``): at hover the velocity is round-off
+  (1e-32 m/s, within 1e-9 of its range like every signal) and alpha its atan2: 0, +pi or -pi.
 
 The whole 95 s diagnostic is compared by ``python bench/floor_speedup.py --cases vb1-ideal`` (minutes of the old
 code), and V.A at 1 ms by its ``va1`` case; both print the same distance.
@@ -34,10 +36,11 @@ from cosim.floor import run_floor
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "baseline_4a9d2cd.npz"
 TOLERANCE = 1e-9
-FLOOR = 1e-12
 
 sys.path.insert(0, str(ROOT / "bench"))
 import baseline_trajectories as gen  # noqa: E402
+
+FLOOR = gen.FLOOR
 
 pytestmark = pytest.mark.skipif(not DATA.exists(), reason=f"{DATA} missing: run bench/baseline_trajectories.py")
 
@@ -85,9 +88,10 @@ def test_every_signal_stays_within_1e_9_of_its_range(baseline: dict[str, np.ndar
     np.testing.assert_array_equal(res.time[rows], baseline[f"{name}/time"])
     assert list(res.columns) == meta["columns"]
     worst = {}
+    v_old = gen.speed({c: baseline[f"{name}/{c}"] for c in ("plant.vx", "plant.vz")})
     for c in meta["columns"]:
         scale = max(float(baseline[f"{name}/range/{c}"]), FLOOR)
-        worst[c] = float(np.max(np.abs(res[c][rows] - baseline[f"{name}/{c}"]))) / scale
+        worst[c] = gen.deviation(c, baseline[f"{name}/{c}"], res[c][rows], scale, v_old)
     bad = {c: d for c, d in worst.items() if not d <= TOLERANCE}
     assert not bad, f"{name}: signals beyond {TOLERANCE:g} of their range: {bad}"
     moved = [c for c in meta["columns"] if float(baseline[f"{name}/range/{c}"]) > 1.0]

@@ -114,9 +114,9 @@ class BlockLaws:
             S, J = g.states, g.inputs
             self._M[S, S], self._P[S, S] = self.M[S, S], self.P_transient[S, S]
             self._PB[S, J], self._MB[S, J] = self.P_transient[S, S] @ self.B[S, J], self.M[S, S] @ self.B[S, J]
-        # e -> [M e, (M_inner e_inner, M_outer e_outer)]: e^T M e and the inner and outer norms of Fig 9
-        self._M_norms = np.vstack((self.M, np.zeros((6, 6))))
-        self._M_norms[6:8, INNER], self._M_norms[8:, OUTER] = self.M[INNER, INNER], self.M[OUTER, OUTER]
+        #: e -> [M e; M_inner e_inner; M_outer e_outer]: e^T M e and the inner and outer norms of Fig 9
+        self.norm_rows = np.vstack((self.M, np.zeros((6, 6))))
+        self.norm_rows[6:8, INNER], self.norm_rows[8:, OUTER] = self.M[INNER, INNER], self.M[OUTER, OUTER]
         self._PB_lyapunov = self.P @ self.B  # the row e^T P B of (8)
         self._Gamma_pi = -np.concatenate((self.Gamma_inner, self.Gamma_outer))
         self._pi_mask = np.zeros((N_PI, 3))  # the blocks of K_inner (column 1) and K_outer (columns 2-3) in K
@@ -160,7 +160,10 @@ class BlockLaws:
     # --------------------------------------------------------------- barriers
     def barriers(self, e: Sequence[float]) -> Barriers:
         """e^T M e, its inner and outer blocks, and h_e: level - e^T M e (joint) or min over the loops (split)."""
-        Me = (self._M_norms @ np.array(e)).tolist()
+        return self.barriers_of(e, (self.norm_rows @ np.array(e)).tolist())
+
+    def barriers_of(self, e: Sequence[float], Me: Sequence[float]) -> Barriers:
+        """:meth:`barriers` given ``Me`` = :attr:`norm_rows` e: [M e; M_inner e_inner; M_outer e_outer]."""
         eMe = sum(map(mul, e, Me[:6]))
         inner = sum(map(mul, e[:2], Me[6:8]))
         outer = sum(map(mul, e[2:], Me[8:]))

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..common.integrate import substeps
 from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
-from .block_laws import N_IN, BlockLaws, gain_matrix, gain_vector, unpack
+from .block_laws import N_IN, N_PI, BlockLaws, gain_matrix, gain_vector, unpack
 from .command_pitch import command_pitch_branch, pitch_of_branch
 from .design import build_design, check_inside
 from .held_step import rk4_weights, stage_times
@@ -42,7 +42,7 @@ OUTPUTS = (
 
 
 def _read(values: Mapping[str, float] | Sequence[float] | np.ndarray, names: tuple[str, ...]) -> list[float]:
-    if type(values) is list or type(values) is tuple or not isinstance(values, Mapping):
+    if isinstance(values, (list, tuple)) or not isinstance(values, Mapping):
         out = list(map(float, values))
         if len(out) != len(names):
             raise ValueError(f"expected {len(names)} values ({', '.join(names)}), got {len(out)}")
@@ -88,6 +88,11 @@ class StateTrackingController:
         )
         self._K_P_outer, self._K_D_outer = p.K_P_outer.tolist(), p.K_D_outer.tolist()
         self._matrices: dict[tuple[float, int], tuple[np.ndarray, int, np.ndarray]] = {}
+        # [pi_in; pi_out; e] -> [u (7)/(23); M e; M_inner e_inner; M_outer e_outer]: the gain matrix K
+        # (:func:`gain_matrix`; without K_g for mrac, whose law (7) has none) in the first three columns
+        self._outputs = np.zeros((N_PI + 6, 15))
+        self._outputs[N_PI:, 3:] = self.laws.norm_rows.T
+        self._K = np.zeros((N_PI + 6, 3))
         self.k = self.laws.initial_gains(d, p)
         self.t = 0.0
         self._set_zeta([0.0] * 12)
@@ -103,11 +108,15 @@ class StateTrackingController:
 
     @k.setter
     def k(self, value: np.ndarray) -> None:
-        self._K = gain_matrix(value)
+        self._K[:] = gain_matrix(value)
         self._gains_moved()
 
     def _gains_moved(self) -> None:
         K = self._K
+        if self.laws.pp:
+            self._outputs[:, :3] = K
+        else:
+            self._outputs[:N_PI, :3] = K[:N_PI]
         self._K_inner = K[:N_IN, 0].tolist()
         self._K_norm = math.sqrt(float(np.vdot(K, K)))
 
@@ -215,7 +224,8 @@ class StateTrackingController:
         # outer loop: law, then (55), (56), (58)
         r_out = reference_command_outer(self._K_P_outer, self._K_D_outer, (xu, zu), (vxu, vzu), (axu, azu))
         pi_out = pi_outer_terms(x_p[2:], r_out, phi_outer_terms(ang, p.g))
-        u_1, u_2, ge_1 = laws.outer_law(self._K, pi_out, e)
+        f = (np.array([*pi_out, *e]) @ self._outputs[N_IN:]).tolist()  # (7)/(23) without pi_in; the norms
+        ge_1, u_1, u_2 = f[0] if laws.pp else 0.0, f[1], f[2]
         F_X, F_Z = force_x(u_1, aero, ang), force_z(u_2, aero, ang)
         branch = command_pitch_branch(F_X, F_Z, self._weight, p.eps_X, p.eps_Z)
         theta_cmd = pitch_of_branch(branch, F_X, F_Z)
@@ -225,7 +235,7 @@ class StateTrackingController:
         u_in = laws.inner_law(self._K_inner, pi_in, ge_1)
         M_y = moment_y(u_in, aero)
         self._hold = (x_p, [r_1, *r_out], pi_in, pi_out)
-        b = laws.barriers(e)
+        b = laws.barriers_of(e, f[3:])
         x_ref = self._x_ref_list
         out = {
             "F_X": F_X,

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -83,6 +84,24 @@ class PlantParameters:
             if not v > 0.0:
                 raise ValueError(f"plant parameter {name} = {v!r} must be > 0")
 
+    @cached_property
+    def constants(self) -> tuple[float, ...]:
+        """What :func:`float_rhs` reads: (rho / 2, S, l, m, I_y, m g, C_l0, C_la, C_d0, C_da, C_m0, C_ma)."""
+        return (
+            0.5 * self.rho,
+            self.S,
+            self.l,
+            self.m,
+            self.I_y,
+            self.m * self.g,
+            self.C_l0,
+            self.C_la,
+            self.C_d0,
+            self.C_da,
+            self.C_m0,
+            self.C_ma,
+        )
+
     @classmethod
     def table1(cls) -> PlantParameters:
         """Table 1 (Sec V.A, state tracking)."""
@@ -121,13 +140,12 @@ def aero(state: np.ndarray, p: PlantParameters) -> Aero:
 
     ``L``, ``D`` and ``M_a`` as defined after (45) and (47), with (51)-(53).
     """
-    vx = float(state[VX])
-    vz = float(state[VZ])
+    _, _, vx, vz, theta, _ = state.tolist() if isinstance(state, np.ndarray) else map(float, state)
     alpha = angle_of_attack(vx, vz)
     qbar_s = 0.5 * p.rho * (vx * vx + vz * vz) * p.S
     return Aero(
         alpha,
-        float(state[THETA]) - alpha,
+        theta - alpha,
         qbar_s * (p.C_l0 + p.C_la * alpha),
         qbar_s * (p.C_d0 + p.C_da * alpha),
         qbar_s * p.l * (p.C_m0 + p.C_ma * alpha),
@@ -150,9 +168,7 @@ def float_rhs(p: PlantParameters, thrust: float | None, f_x: float, f_z: float, 
     ((44), (45)); with ``thrust = None`` the forces ``f_x``, ``f_z`` (F_Z > 0 up) are held as given. ``m_y``
     is the pitch moment of the thrust (47). The parameters are read once, into locals of the closure.
     """
-    half_rho, S, l, m, I_y = 0.5 * p.rho, p.S, p.l, p.m, p.I_y
-    weight = m * p.g
-    C_l0, C_la, C_d0, C_da, C_m0, C_ma = p.C_l0, p.C_la, p.C_d0, p.C_da, p.C_m0, p.C_ma
+    half_rho, S, l, m, I_y, weight, C_l0, C_la, C_d0, C_da, C_m0, C_ma = p.constants
     cos, sin, atan2 = math.cos, math.sin, math.atan2
 
     def f(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
