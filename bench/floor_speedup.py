@@ -6,7 +6,10 @@ and times, in child processes that alternate between the two trees (ABBA order w
 own code end to end, so that API changes between the two do not matter:
 
 - ``va5``, ``va1``: Sec V.A (state tracking, mrac-pp, reproduction preset, 0-50 s) at h = 5 ms and 1 ms,
-  through the tree's floor (:func:`cosim.floor.run_floor`: the models called directly, no FMI);
+  through the tree's floor, the models called directly, no FMI: 4a9d2cd's ``cosim.floor.run_floor`` (a plain
+  loop); in this tree :func:`cosim.bench.floor.run_bare` (the floor units in a hand-written loop, the like of
+  the old one; default) or, with ``--floor kernel``, :func:`cosim.bench.floor.run_floor` (the same units on
+  the co-simulation kernel: the kernel's own cost included);
 - ``vb1``: Sec V.B (output tracking, mrac-pp-output, reproduction preset, h = 1 ms) through the tree's
   in-process engine (``cosim.runner.simulate(engine="inprocess")``: the slave classes without FMI); the run
   stops where it leaves its bound (about 11.5 s); ``vb1-ideal``: the ``ideal-actuation`` diagnostic, 0-95 s.
@@ -56,7 +59,11 @@ from cosim import runner
 run = runner.prepare(scenario=case["scenario"], law=case["law"], stop_time=case["stop"], step=case["step"],
                      diagnostic=case["diagnostic"])
 if case["engine"] == "floor":
-    from cosim.floor import run_floor
+    try:  # the tree after issue #11: the floor units, on the kernel or in their bare loop
+        from cosim.bench import floor
+        run_floor = floor.run_bare if case["floor"] == "bare" else floor.run_floor
+    except ImportError:  # 4a9d2cd: cosim/floor.py, a plain loop
+        from cosim.floor import run_floor
     res = run_floor(run.system, run.stop_time, run.step)
 else:
     res = runner.simulate(run, Path("."), engine="inprocess")
@@ -109,6 +116,12 @@ def main(argv: list[str] | None = None) -> int:
         default="wall",
         help="what the loop's time is: wall-clock (default) or the child's CPU time (steadier on a busy machine)",
     )
+    p.add_argument(
+        "--floor",
+        choices=("bare", "kernel"),
+        default="bare",
+        help="this tree's floor for va5/va1: the units' bare loop (default, like the old plain loop) or the kernel",
+    )
     args = p.parse_args(argv)
     names = [c for c in args.cases.split(",") if c]
     unknown = [c for c in names if c not in CASES]
@@ -138,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
                         diagnostic=diagnostic,
                         save=save,
                         clock=args.clock,
+                        floor=args.floor,
                     )
                     runs[(name, label)].append(child(trees[label], case))
         print(

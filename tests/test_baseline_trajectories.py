@@ -31,7 +31,7 @@ import numpy as np
 import pytest
 
 from cosim import runner
-from cosim.floor import run_floor
+from cosim.bench.floor import run_floor
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "baseline_4a9d2cd.npz"

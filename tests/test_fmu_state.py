@@ -25,6 +25,9 @@ SETTINGS = {
         "x_user": 0.2,
     },
     "PDController": {"x_user": 0.2, "z_user": -0.5, "vx": 0.1, "theta": 1.5},
+    "Wind": {"W20": 15.0, "gust_amplitude": 2.0, "gust_start": 0.2, "gust_shape": "pulse"},
+    "Sensors": {"noise_x": 0.1, "noise_q": 0.01, "bias_z": 0.5, "x_true": 1.0},
+    "Motors": {"tau": 0.03, "T_max": 12.0, "T_upper_cmd": 15.0},  # constant commands: at equilibrium
 }
 H = 0.01
 
@@ -87,7 +90,8 @@ def test_state_round_trips_are_bit_identical(fmu_dir: Path, tmp_path: Path, spec
         moved = b.run(20, 30)
         np.testing.assert_array_equal(first, moved)
         b.fmu.freeFMUstate(fresh)
-        if spec.model_identifier not in ("ThrustAllocator", "PDController"):  # stateless: outputs follow the inputs
+        # stateless, or (Motors) at equilibrium with constant commands: the outputs follow the inputs
+        if spec.model_identifier not in ("ThrustAllocator", "PDController", "Motors"):
             assert np.max(np.abs(first[-1] - first[0])) > 0, "the state did not move: the test would prove nothing"
     finally:
         a.close()
@@ -138,9 +142,10 @@ def test_state_is_the_models_evolving_state_and_small(spec) -> None:
     """What a state holds: the port values, the adapter's flags and the model's declared state, nothing built.
 
     4a9d2cd deep-copied every attribute a model added (the controller's design matrices, ~22 kB serialized);
-    each model now declares its evolving state (model_state): plant state, reference clock, controller gains
-    and reference/transient model states, nothing for the stateless models. Serialized, parameters still at
-    their start values are left out (and restored from the declarations).
+    each model now declares its evolving state (model_state): plant state and wind, reference clock, controller
+    gains and reference/transient model states, nothing for the stateless models. The disturbance FMUs (wind,
+    sensors, motors) declare none yet and keep the deep copy (their turbulence and noise streams, ~10 kB).
+    Serialized, parameters still at their start values are left out (and restored from the declarations).
     """
     import importlib
 
@@ -158,7 +163,7 @@ def test_state_is_the_models_evolving_state_and_small(spec) -> None:
     state = s._get_fmu_state()
     assert set(state) == {"values", "adapter", "model"}
     expected = {
-        "QuadBiplane": lambda m: isinstance(m, list) and len(m) == 6,
+        "QuadBiplane": lambda m: isinstance(m, list) and len(m) == 8,  # x_p and the wind of the last step
         "Reference": lambda m: isinstance(m, float) and m == pytest.approx(20 * H),
         "ThrustAllocator": lambda m: m is None,
         "PDController": lambda m: m is None,
@@ -168,9 +173,15 @@ def test_state_is_the_models_evolving_state_and_small(spec) -> None:
             == {"x_ref": 6, "e_tr": 6, "k": 45}
         ),
     }
-    assert expected[spec.model_identifier](state["model"]), state["model"]
+    #: Models that declare no state: every attribute they added, deep-copied (PortSlave.model_state's default).
+    copied = {"Wind": {"field", "time"}, "Sensors": {"model"}, "Motors": {"motors"}}
+    if spec.model_identifier in copied:
+        assert set(state["model"]) == copied[spec.model_identifier]
+    else:
+        assert expected[spec.model_identifier](state["model"]), state["model"]
     blob = s._fmu_state_to_bytes(state)
-    assert len(blob) < 2048, f"{len(blob)} bytes"
+    if spec.model_identifier not in copied:
+        assert len(blob) < 2048, f"{len(blob)} bytes"
     # the serialized state restores every port value, and continues as the original
     assert s._fmu_state_from_bytes(blob)["values"] == state["values"]
     after = []

@@ -23,6 +23,9 @@ class ThrustAllocator(PortSlave):
         self.theta_max = float(v["theta_max"])  # type: ignore[arg-type]
         self.large_error_thrust = str(v["large_error_thrust"])
 
+    def model_state(self) -> None:
+        return None  # stateless: every attribute is built from the parameters
+
     def evaluate(self) -> None:
         v = self.values
         t_u, t_l, t_hat, case = allocate(*_INPUTS(v), self.l, self.theta_max, self.large_error_thrust)

@@ -24,12 +24,14 @@ FMU state (fmi2GetFMUstate / fmi2SetFMUstate / serialization) saves the port
 values, the adapter's flags and the model's evolving state, which each model
 declares with :meth:`PortSlave.model_state` / :meth:`PortSlave.set_model_state`
 (integrator state, adaptive gains, reference-model states: plain numbers and
-lists, not the model's design); serialization uses pickle, so a state
+lists, not the model's design); a model that declares none has every attribute
+it added after ``PortSlave.__init__`` deep-copied instead; serialization uses pickle, so a state
 deserializes into an instance of the same FMU build.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import operator
 import pickle
@@ -41,6 +43,9 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from .ports import INPUT, OUTPUT, PARAMETER, Port, Value
+
+#: Magnitude beyond which a failed step names an input or output as a suspect (:meth:`PortSlave._suspects`).
+LARGE = 1e6
 
 _KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 _CAUSALITY = {
@@ -81,6 +86,8 @@ class PortSlave(Fmi2Slave):
         self.start_time = 0.0
         for port in self.PORTS:
             self._register(port)
+        # Everything set so far belongs to pythonfmu or this adapter; later attributes are the model's.
+        self._fixed_attributes = frozenset(self.__dict__) | {"_fixed_attributes"}
 
     def _register(self, port: Port) -> None:
         name = port.name
@@ -115,15 +122,18 @@ class PortSlave(Fmi2Slave):
     def model_state(self) -> object:
         """The model's evolving state, for FMU state: new plain numbers and lists; None for a stateless model.
 
-        Only what :meth:`advance` changes: the rest is rebuilt from the parameters by :meth:`setup`.
+        Only what :meth:`advance` changes: the rest is rebuilt from the parameters by :meth:`setup`. By
+        default (a model that declares nothing): every attribute the model added, deep-copied.
         """
-        return None
+        return copy.deepcopy({k: v for k, v in self.__dict__.items() if k not in self._fixed_attributes})
 
     def set_model_state(self, state: object) -> None:
         """Restore a :meth:`model_state` into a model built from the same parameters.
 
         Copy what you keep: a saved state may be set again later.
         """
+        for k, v in copy.deepcopy(state).items():  # type: ignore[union-attr]
+            setattr(self, k, v)
 
     # -------------------------------------------------------------- FMI calls
     def setup_experiment(
@@ -191,12 +201,29 @@ class PortSlave(Fmi2Slave):
             self.advance(current_time, step_size)
         except (ArithmeticError, ValueError) as exc:  # a diverging state (overflow, cos(inf)...)
             self.log(
-                f"{type(self).__name__}: the step from t = {current_time:g} s failed: {exc}",
+                f"{type(self).__name__}: the step from t = {current_time:g} s failed: {exc}{self._suspects()}",
                 Fmi2Status.error,
             )
             return False
         self._dirty = True
         return True
+
+    def _suspects(self) -> str:
+        """``" (at t_k: theta = 3.2e+154 rad, T_upper = 1e+21 N)"``: the Real inputs and outputs, as held at the
+        start of the failed step, that are not finite or beyond :data:`LARGE` in magnitude, largest first (at most
+        four), so that a failure deep in the maths names the variables that drove it; ``""`` if none."""
+        found = []
+        for port in self.PORTS:
+            if port.kind != "Real" or port.causality == PARAMETER:
+                continue
+            v = self.values.get(port.name)
+            if isinstance(v, float) and not (abs(v) <= LARGE):
+                found.append((-abs(v) if math.isfinite(v) else -math.inf, port))
+        if not found:
+            return ""
+        found.sort(key=lambda item: item[0])
+        named = ", ".join(f"{p.name} = {self.values[p.name]:.3g} {p.unit}".rstrip() for _, p in found[:4])
+        return f" (at t_k: {named})"
 
     def _refresh(self) -> None:
         if self._ensure_ready():
@@ -252,12 +279,19 @@ class PortSlave(Fmi2Slave):
         names, store, is_input = self._names, self.values, self._is_input
         for vr, value in zip(vrs, values, strict=True):
             name = names[vr]
-            store[name] = cast(value)
             if is_input[name]:
+                store[name] = cast(value)
                 self._dirty = True
-            elif self._is_parameter[name] and not self._initialized:
+            elif (is_parameter := self._is_parameter[name]) and not self._initialized:
+                store[name] = cast(value)
                 self._ready = False  # parameters changed before initialization: build again
                 self.refusal = None
+            else:  # FMI 2.0 sec 4.2.4: fixed parameters only until initialization ends, outputs never
+                what = "a fixed parameter, set only until initialization ends" if is_parameter else "an output"
+                self.log(
+                    f"{type(self).__name__}: {name} = {value!r} refused: {name} is {what}; it stays {store[name]!r}",
+                    Fmi2Status.error,
+                )
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         key = tuple(vrs)

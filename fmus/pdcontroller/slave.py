@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import operator
 
+from ..common.controller_ports import PLANT_STATE, REFERENCE_SIGNALS
 from ..common.slave import PortSlave
 from .pd import PDGains, PDOutputs, pd_control
 from .ports import GAIN_NAMES, PORTS
 
-_PLANT = operator.itemgetter("x", "z", "vx", "vz", "theta", "q")
-_REFERENCE = operator.itemgetter("x_user", "z_user", "vx_user", "vz_user", "ax_user", "az_user")
+_PLANT = operator.itemgetter(*PLANT_STATE)
+_REFERENCE = operator.itemgetter(*REFERENCE_SIGNALS)
 
 
 class PDController(PortSlave):
@@ -20,6 +21,9 @@ class PDController(PortSlave):
 
     def setup(self) -> None:
         self.gains = PDGains(**{name: float(self.values[name]) for name in GAIN_NAMES})  # type: ignore[arg-type]
+
+    def model_state(self) -> None:
+        return None  # stateless: every attribute is built from the parameters
 
     def evaluate(self) -> None:
         v = self.values

@@ -16,6 +16,12 @@ The equations are implemented exactly as printed in the paper:
   coefficients linear in alpha, (51)-(53);
 - ``alpha = atan2(zdot, xdot)`` and ``gamma = theta - alpha`` (text after (45)).
 
+Wind (DESIGN.md 10): the paper's ``v`` is the velocity relative to the freestream, so with an
+inertial wind ``(w_x, w_z)`` (Z down) the aerodynamics (alpha, gamma, L, D, M_a) use the airspeed
+``[xdot - w_x, zdot - w_z]``, formed in one place (:func:`airspeed`), while the kinematics keep the
+ground velocity. With no wind (the default ``w_x = w_z = 0``) every number is the still-air one to the
+bit (``v - 0.0 == v``).
+
 Two properties of the paper's ``alpha`` are kept on purpose (DESIGN.md 1, 13):
 
 - at zero speed ``alpha = atan2(0, 0) = 0`` and every aerodynamic term vanishes
@@ -43,6 +49,9 @@ from ..common.integrate import FloatDerivative, rk4
 #: Indices into the state vector.
 X, Z, VX, VZ, THETA, Q = range(6)
 STATE_NAMES = ("x", "z", "vx", "vz", "theta", "q")
+#: A wind ``(w_x, w_z)`` [m/s], inertial, Z down; still air by default.
+Wind = tuple[float, float]
+NO_WIND: Wind = (0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -135,12 +144,18 @@ def angle_of_attack(vx: float, vz: float) -> float:
     return math.atan2(float(vz) + 0.0, float(vx) + 0.0)
 
 
-def aero(state: np.ndarray, p: PlantParameters) -> Aero:
-    """Angle of attack, flight-path angle, lift, drag and aerodynamic moment at ``state``.
+def airspeed(vx: float, vz: float, w_x: float, w_z: float) -> tuple[float, float]:
+    """The velocity relative to the air, ``[xdot - w_x, zdot - w_z]``: the paper's v in a wind (DESIGN.md 10)."""
+    return vx - w_x, vz - w_z
 
-    ``L``, ``D`` and ``M_a`` as defined after (45) and (47), with (51)-(53).
+
+def aero(state: np.ndarray, p: PlantParameters, wind: Wind = NO_WIND) -> Aero:
+    """Angle of attack, flight-path angle, lift, drag and aerodynamic moment at ``state`` in ``wind = (w_x, w_z)``.
+
+    ``L``, ``D`` and ``M_a`` as defined after (45) and (47), with (51)-(53), of the airspeed (:func:`airspeed`).
     """
     _, _, vx, vz, theta, _ = state.tolist() if isinstance(state, np.ndarray) else map(float, state)
+    vx, vz = airspeed(vx, vz, *wind)
     alpha = angle_of_attack(vx, vz)
     qbar_s = 0.5 * p.rho * (vx * vx + vz * vz) * p.S
     return Aero(
@@ -161,14 +176,19 @@ def thrust_forces(theta: float, T_upper: float, T_lower: float, l: float) -> tup
 FloatRhs = Callable[[float, float, float, float, float, float, float], tuple[float, float, float, float, float, float]]
 
 
-def float_rhs(p: PlantParameters, thrust: float | None, f_x: float, f_z: float, m_y: float) -> FloatRhs:
+def float_rhs(
+    p: PlantParameters, thrust: float | None, f_x: float, f_z: float, m_y: float, wind: Wind = NO_WIND
+) -> FloatRhs:
     """(42), (43), (46) on floats, ``f(t, x, z, vx, vz, theta, q) -> (xdot, zdot, xdd, zdd, q, thetadd)``.
 
     With the thrust sum ``thrust`` held, F_X = thrust cos(theta) and F_Z = thrust sin(theta) follow the pitch
     ((44), (45)); with ``thrust = None`` the forces ``f_x``, ``f_z`` (F_Z > 0 up) are held as given. ``m_y``
-    is the pitch moment of the thrust (47). The parameters are read once, into locals of the closure.
+    is the pitch moment of the thrust (47). The aerodynamics see the airspeed in the held ``wind``
+    (:func:`airspeed`, DESIGN 10), the kinematics the ground velocity. The parameters are read once, into
+    locals of the closure.
     """
     half_rho, S, l, m, I_y, weight, C_l0, C_la, C_d0, C_da, C_m0, C_ma = p.constants
+    w_x, w_z = float(wind[0]), float(wind[1])
     cos, sin, atan2 = math.cos, math.sin, math.atan2
 
     def f(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
@@ -176,8 +196,9 @@ def float_rhs(p: PlantParameters, thrust: float | None, f_x: float, f_z: float, 
             fx, fz = f_x, f_z
         else:
             fx, fz = thrust * cos(theta), thrust * sin(theta)
-        alpha = atan2(vz + 0.0, vx + 0.0)
-        qbar_s = half_rho * (vx * vx + vz * vz) * S
+        va_x, va_z = vx - w_x, vz - w_z  # airspeed
+        alpha = atan2(va_z + 0.0, va_x + 0.0)
+        qbar_s = half_rho * (va_x * va_x + va_z * va_z) * S
         lift = qbar_s * (C_l0 + C_la * alpha)
         drag = qbar_s * (C_d0 + C_da * alpha)
         m_a = qbar_s * l * (C_m0 + C_ma * alpha)
@@ -196,22 +217,38 @@ def float_rhs(p: PlantParameters, thrust: float | None, f_x: float, f_z: float, 
 
 
 def _rhs_forces(
-    vx: float, vz: float, theta: float, q: float, f_x: float, f_z: float, m_y: float, p: PlantParameters
+    vx: float,
+    vz: float,
+    theta: float,
+    q: float,
+    f_x: float,
+    f_z: float,
+    m_y: float,
+    p: PlantParameters,
+    wind: Wind = NO_WIND,
 ) -> tuple[float, float, float, float, float, float]:
-    """(42), (43), (46) on floats for given propeller forces F_X, F_Z (F_Z > 0 up) and moment M_y."""
-    return float_rhs(p, None, f_x, f_z, m_y)(0.0, 0.0, 0.0, vx, vz, theta, q)
+    """(42), (43), (46) on floats for given propeller forces F_X, F_Z (F_Z > 0 up) and moment M_y, in ``wind``."""
+    return float_rhs(p, None, f_x, f_z, m_y, wind)(0.0, 0.0, 0.0, vx, vz, theta, q)
 
 
-def derivatives(state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters) -> np.ndarray:
-    """Time derivative ``[xdot, zdot, xdd, zdd, q, thetadd]`` of the state: (42), (43), (46)."""
+def derivatives(
+    state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters, wind: Wind = NO_WIND
+) -> np.ndarray:
+    """Time derivative ``[xdot, zdot, xdd, zdd, q, thetadd]`` of the state in ``wind``: (42), (43), (46)."""
     t_u, t_l = float(T_upper), float(T_lower)
-    return np.array(float_rhs(p, t_u + t_l, 0.0, 0.0, p.l * (t_l - t_u))(0.0, *(float(v) for v in state)))
+    return np.array(float_rhs(p, t_u + t_l, 0.0, 0.0, p.l * (t_l - t_u), wind)(0.0, *(float(v) for v in state)))
 
 
 def step(
-    state: np.ndarray, T_upper: float, T_lower: float, p: PlantParameters, h: float, h_max: float = 1e-3
+    state: np.ndarray,
+    T_upper: float,
+    T_lower: float,
+    p: PlantParameters,
+    h: float,
+    h_max: float = 1e-3,
+    wind: Wind = NO_WIND,
 ) -> np.ndarray:
-    """Advance ``state`` by ``h`` seconds with the thrusts held (zero-order hold), by RK4.
+    """Advance ``state`` by ``h`` seconds with the thrusts and the wind held (zero-order hold), by RK4.
 
     The step is split into ``ceil(h / h_max)`` equal RK4 substeps
     (:func:`fmus.common.integrate.rk4`): the result depends on the
@@ -221,17 +258,24 @@ def step(
     (a :class:`~fmus.common.integrate.FloatDerivative`: integrated on floats).
     """
     t_u, t_l = float(T_upper), float(T_lower)
-    f = float_rhs(p, t_u + t_l, 0.0, 0.0, p.l * (t_l - t_u))
+    f = float_rhs(p, t_u + t_l, 0.0, 0.0, p.l * (t_l - t_u), wind)
     return rk4(FloatDerivative(f), 0.0, state, h, h_max)
 
 
 def step_forces(
-    state: np.ndarray, F_X: float, F_Z: float, M_y: float, p: PlantParameters, h: float, h_max: float = 1e-3
+    state: np.ndarray,
+    F_X: float,
+    F_Z: float,
+    M_y: float,
+    p: PlantParameters,
+    h: float,
+    h_max: float = 1e-3,
+    wind: Wind = NO_WIND,
 ) -> np.ndarray:
-    """Advance ``state`` by ``h`` with the forces F_X, F_Z and the moment M_y held (RK4, as :func:`step`).
+    """Advance ``state`` by ``h`` with the forces F_X, F_Z, the moment M_y and the wind held (RK4, as :func:`step`).
 
     The ``direct-forces`` actuation of the ideal-actuation diagnostic: (42), (43), (46) with the
     propellers' (44), (45), (47) replaced by commanded forces, i.e. no thrust realization. Not a vehicle.
     """
-    f = float_rhs(p, None, float(F_X), float(F_Z), float(M_y))
+    f = float_rhs(p, None, float(F_X), float(F_Z), float(M_y), wind)
     return rk4(FloatDerivative(f), 0.0, state, h, h_max)

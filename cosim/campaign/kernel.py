@@ -1,0 +1,45 @@
+"""Everything the campaign package takes from the rest of ``cosim``, in one module.
+
+Re-pointing the campaigns at a rearranged kernel is an edit of these imports only: the rest of
+:mod:`cosim.campaign` imports from here. The simulation itself is called in one function,
+:func:`cosim.campaign.tasks.run_task` (``runner.prepare``, ``runner.simulate``, ``runner.run_metrics``).
+"""
+
+from __future__ import annotations
+
+from .. import paper as scenarios
+from .. import runner
+from ..core.errors import FmuError, TailsitterError
+from ..core.grid import TimeGrid
+from ..core.results import Results
+from ..core.system import System, fmu_filename, split_name
+from ..loop.disturbances import COMPONENTS as DISTURBANCE_COMPONENTS
+from ..loop.disturbances import WIND_MODES, Disturbances
+from ..loop.systems import closed_loop
+from ..paper.metrics import l2_norm
+from ..paper.plotting import DEG, new_figure, save
+from ..paper.scenario import PRESETS
+
+#: The keys of a campaign's ``disturbances`` table (the optional components' names).
+DISTURBANCE_KEYS = tuple(DISTURBANCE_COMPONENTS)
+
+__all__ = [
+    "DEG",
+    "DISTURBANCE_KEYS",
+    "Disturbances",
+    "WIND_MODES",
+    "PRESETS",
+    "FmuError",
+    "Results",
+    "System",
+    "TailsitterError",
+    "closed_loop",
+    "fmu_filename",
+    "l2_norm",
+    "new_figure",
+    "runner",
+    "save",
+    "scenarios",
+    "split_name",
+    "TimeGrid",
+]
