@@ -122,6 +122,13 @@ class StageForms:
         self.width = per_point[0].shape[0]
         self.matrix = np.vstack(per_point)
         self.indicator = np.kron(np.eye(self.q), np.ones((n, 1)))  # sum each factor's n products
+        # What the held step reads at every step, built once: per barrier its level and input columns, and
+        # per barrier its blocks of K_g (index of the block, rows, columns); whether one block is all of K_g.
+        self.columns = tuple((g.level, range(g.inputs.start, g.inputs.stop)) for g in groups)
+        self.mine = tuple(
+            tuple((k, b.rows, b.columns) for k, b in enumerate(blocks) if b.group == g) for g in range(len(groups))
+        )
+        self.whole = len(blocks) == 1 and blocks[0].rows.start == 0 and blocks[0].rows.stop == n
 
     def split(self, y: np.ndarray) -> np.ndarray:
         """The forms as one row per stage point, from ``matrix @ w``."""
@@ -146,22 +153,21 @@ class StageForms:
 def barrier_rows(
     quadratic: list[list[float]],
     rows: list[list[float]],
-    groups: Sequence[Group],
+    columns: Sequence[tuple[float, range]],
     weights: Sequence[float],
     violation: Callable[[float, float], str],
 ) -> tuple[list[list[float]], list[list[float]], list[float]]:
     """h_e per barrier, the row of (29), (30) and the RK4-weighted sum of row / h_e, from the stage forms.
 
-    ``quadratic`` and ``rows`` from :class:`StageForms`. V_e (25) = eps^T P eps / h_e and row = (P B)^T eps -
-    V_e h_e' (M B)^T (eps or e) (:func:`.laws.pp_row`). Returns (h per stage point and barrier, row per
-    stage point (m), sum_j weight_j row_j / h_j (m)); raises BarrierViolation at the first stage point where
-    h_e <= 0.
+    ``quadratic`` and ``rows`` from :class:`StageForms`, ``columns`` its (level, input columns) per barrier.
+    V_e (25) = eps^T P eps / h_e and row = (P B)^T eps - V_e h_e' (M B)^T (eps or e) (:func:`.laws.pp_row`).
+    Returns (h per stage point and barrier, row per stage point (m), sum_j weight_j row_j / h_j (m)); raises
+    BarrierViolation at the first stage point where h_e <= 0.
     """
     m = len(rows[0]) // 2
-    ng = len(groups)
+    ng = len(columns)
     hs, out = [], []
     total = [0.0] * m
-    columns = [(g.level, range(g.inputs.start, g.inputs.stop)) for g in groups]
     for q, f, wt in zip(quadratic, rows, weights, strict=True):
         row = f[:m]
         h_point = []
@@ -222,7 +228,6 @@ def rank_one_increment(
     quadratic: list[list[float]],
     rows: list[list[float]],
     hs: list[list[float]],
-    blocks: Sequence[Block],
     inverse_Gamma_g: np.ndarray,
     n: int,
     dt: float,
@@ -242,17 +247,16 @@ def rank_one_increment(
     column_norm = (inverse_Gamma_g @ (K_g_error * K_g_error)).tolist()
     first = 2 * len(hs[0])  # e_I^T Gamma_g e_I of block k is quadratic[j][first + k]
     points = range(len(rows))
-    whole = len(blocks) == 1 and blocks[0].rows.start == 0 and blocks[0].rows.stop == E.shape[1]
-    dK = None if whole else np.zeros_like(K_g_error)
-    for g in range(len(hs[0])):
-        mine = [(k, b.rows, b.columns) for k, b in enumerate(blocks) if b.group == g]
+    dK = None if forms.whole else np.zeros_like(K_g_error)
+    for g, mine in enumerate(forms.mine):
         n0 = sum([sum(column_norm[C]) for _, _, C in mine])
         p = [sum([sum(map(mul, rows[j][C], ED[j][C])) for _, _, C in mine]) for j in points]
-        G = [[0.0] * len(rows) for _ in points]
-        for j in points:  # the diagonal, from the quadratic forms (all that one substep reads)
-            G[j][j] = sum([quadratic[j][first + k] * sum(map(mul, rows[j][C], rows[j][C])) for k, _, C in mine])
         if n > 1:
             G = sum((GE[:, I] @ E[:, I].T) * (R[:, C] @ R[:, C].T) for _, I, C in mine).tolist()
+        else:  # the diagonal, from the quadratic forms (all that one substep reads: G[0][0], G[1][1])
+            G = [[0.0] * len(rows) for _ in points]
+            for j in points:
+                G[j][j] = sum([quadratic[j][first + k] * sum(map(mul, rows[j][C], rows[j][C])) for k, _, C in mine])
         beta = rk4_rank_one(n0, p, G, [-2.0 / h[g] for h in hs], n, dt)
         for _, I, C in mine:
             increment = (GE[:, I].T * beta) @ R[:, C]
@@ -276,10 +280,11 @@ def barrier_step(
     """The held step of a prescribed-performance law ((29), (30) or (39), (40)) from ``y`` = ``forms.matrix @ w``.
 
     Returns (sum_j weight_j row_j / h_j, the RK4 increment of K_hat per unit of its factor -Gamma pi (m), and
-    the increment of K_g (n x m)); raises BarrierViolation if h_e <= 0 at a stage point.
+    the increment of K_g (n x m)); raises BarrierViolation if h_e <= 0 at a stage point. ``groups`` and
+    ``blocks`` are those ``forms`` was built with: it keeps their index structure.
     """
     Y = forms.split(y)
     quadratic = forms.quadratic(Y)
-    hs, rows, total = barrier_rows(quadratic, forms.rows(Y), groups, rk4_weights(n, dt), violation)
-    dK_g = rank_one_increment(K_g_error, Y, forms, quadratic, rows, hs, blocks, inverse_Gamma_g, n, dt)
+    hs, rows, total = barrier_rows(quadratic, forms.rows(Y), forms.columns, rk4_weights(n, dt), violation)
+    dK_g = rank_one_increment(K_g_error, Y, forms, quadratic, rows, hs, inverse_Gamma_g, n, dt)
     return np.array(total), dK_g
