@@ -73,7 +73,53 @@ def test_bench_cli_writes_the_json(fmu_dir: Path, tmp_path: Path, capsys: pytest
     assert va["master-gs"]["completed"] and va["libcosim"]["completed"] and va["ecos"]["completed"]
     assert not va["fmpy.ssp"]["completed"]  # its inputs are 0.0 over the first step: the controller refuses it
     assert doc["loops"]["PD"]["cases"]["fmpy.ssp"]["completed"]
-    assert "master/floor" in capsys.readouterr().out
+    fmi = doc["fmi_floor"]
+    for name, c in fmi["components"].items():  # the empty FMUs have the ports the master exchanges
+        r = fmi["per_call_us"]["pythonfmu"][name]
+        assert (r["n_in"], r["n_out"]) == (len(c["inputs"]), len(c["outputs"]))
+        assert (r["set_real"] == r["set_real"]) == bool(c["inputs"])  # timed only where the master sets
+        assert r["do_step"] > 0.0 and r["get_real"] > 0.0
+    cost = fmi["per_step_us"]["pythonfmu"]
+    assert fmi["master_overhead_over_pythonfmu"] == pytest.approx(fmi["master_overhead_us_per_step"] / cost)
+    out = capsys.readouterr().out
+    assert "master/floor" in out and "FMI floor" in out
+
+
+def test_master_makes_the_counted_fmi_calls_per_step(fmu_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The calls per step the FMI floor is priced at are the master's: one fmi2Set<Kind> per connected kind (none
+    to the reference, which has no inputs), one fmi2DoStep, one fmi2Get<Kind> per kind of output, per FMU."""
+    from cosim.bench.fmi_cost import loop_ports
+    from cosim.core.fmi import FmiStepper
+
+    run = runner.prepare(scenario="state-tracking", law="mrac-pp", stop_time=0.1)
+    loop = loop_ports(run.system, fmu_dir)
+    assert loop["reference"]["inputs"] == [] and loop["reference"]["calls"] == 2
+    assert loop["plant"]["inputs"] == ["T_upper", "T_lower"]  # the wind inputs are not connected in V.A
+    counts: dict[str, int] = {}
+    instantiate = FmiStepper.instantiate
+
+    def counting(self: FmiStepper) -> None:  # every C function the step uses, wrapped to count its calls
+        instantiate(self)
+
+        def count(f):  # noqa: ANN001, ANN202
+            def call(*args):  # noqa: ANN002, ANN202
+                counts[self.name] = counts.get(self.name, 0) + 1
+                return f(*args)
+
+            return call
+
+        self._setters = [(k, count(f), *rest) for k, f, *rest in self._setters]
+        self._getters = [(k, count(f), *rest) for k, f, *rest in self._getters]
+        self._do_step = count(self._do_step)
+
+    monkeypatch.setattr(FmiStepper, "instantiate", counting)
+    totals = []
+    for stop in (0.05, 0.1):  # 10 and 20 steps of 5 ms: the difference is what 10 steps cost
+        counts.clear()
+        assert simulate(run.system, fmu_dir, stop, run.step, coupling="gauss-seidel").completed
+        totals.append(dict(counts))
+    steps = round(0.05 / run.step)
+    assert {n: (totals[1][n] - totals[0][n]) / steps for n in loop} == {n: c["calls"] for n, c in loop.items()}
 
 
 def test_scaling_child_reports_rss(fmu_dir: Path) -> None:

@@ -16,6 +16,9 @@ Every wall time is end to end (load, instantiate, initialize, step, record, free
 Two loops run: Sec V.A (MRAC-PP, ``reproduction`` preset, h = 0.005 s) and the PD loop (PDController, the
 printed (65)), on which fmpy.ssp completes (on V.A it refuses the first step: its inputs start at 0.0).
 Scaling (10, 50, 200 s of V.A) and peak RSS run in child processes (:func:`child_run`), results in memory.
+The FMI floor (:mod:`cosim.bench.fmi_cost`): FMUs that do nothing, built by pythonfmu at the V.A loop's port
+counts, timed per call; their sum over one step's calls against the master's FMI overhead (master-gs minus
+floor, per step), whose target is at most :data:`FMI_TARGET` times that.
 """
 
 from __future__ import annotations
@@ -39,11 +42,14 @@ from ..interop.ssp import export_ssp
 from ..loop.inprocess import InProcessMaster
 from . import peers
 from .floor import run_bare, run_floor
+from .fmi_cost import fmi_floor
 from .peers import Outcome, outcome
 
 PEERS = ("fmpy.ssp", "libcosim", "ecos")
 CASES = ("bare", "floor", "inprocess", "master-gs", "master-jacobi", *PEERS)
 SCALING = (10.0, 50.0, 200.0)
+#: The master's FMI overhead per step may be at most this many times what its calls cost pythonfmu (issue #12).
+FMI_TARGET = 1.2
 COUPLING = {"master-gs": "gauss-seidel", "master-jacobi": "jacobi"}
 WHAT = {
     "bare": "the floor's units stepped by a hand-written loop: the models' own code, no kernel, no FMI",
@@ -204,6 +210,8 @@ def benchmark(
     stop_time: float | None = None,
     with_scaling: bool = True,
     log: Callable[[str], None] = print,
+    with_fmi_floor: bool = True,
+    fmi_calls: int = 2000,
 ) -> tuple[dict, str]:
     """Run the whole benchmark; return the JSON document and the printed tables."""
     from fmus.packaging import build_all
@@ -241,6 +249,12 @@ def benchmark(
         doc["master_jacobi_over_floor"] = va["master-jacobi"]["over_floor"]
         doc["master_over_fastest_peer"] = va["master-jacobi"]["over_fastest_peer"] if fastest else None
         doc["master_gs_over_fastest_peer"] = va["master-gs"]["over_fastest_peer"] if fastest else None
+        if with_fmi_floor:
+            log("FMI floor: FMUs that do nothing at the V.A loop's port counts (pythonfmu), timed per call")
+            doc["fmi_floor"] = fmi_overhead(
+                fmi_floor(loops["V.A"].system, Path(fmu_dir), tmp / "fmi", calls=fmi_calls), va
+            )
+            texts.append(fmi_table(doc["fmi_floor"]))
         pd = doc["loops"]["PD"]
         doc["pd_master_over_fastest_peer"] = pd["cases"]["master-jacobi"]["over_fastest_peer"]
         if with_scaling:
@@ -255,6 +269,43 @@ def benchmark(
             f"({pd['fastest_peer']}) = {_fmt(doc['pd_master_over_fastest_peer'])}"
         )
     return doc, "\n\n".join(texts)
+
+
+def fmi_overhead(floor: dict, cases: dict) -> dict:
+    """:func:`~cosim.bench.fmi_cost.fmi_floor` with the master's FMI overhead per step (master-gs minus floor,
+    microseconds, end to end) and its ratio to what the same calls cost pythonfmu (target :data:`FMI_TARGET`)."""
+    gs, fl = cases["master-gs"].get("us_per_step"), cases["floor"].get("us_per_step")
+    overhead = gs - fl if gs is not None and fl is not None else None
+    cost = floor["per_step_us"]["pythonfmu"]
+    return {
+        **floor,
+        "master_overhead_us_per_step": overhead,
+        "master_overhead_over_pythonfmu": overhead / cost if overhead is not None and cost > 0 else None,
+        "target": FMI_TARGET,
+    }
+
+
+def fmi_table(doc: dict) -> str:
+    """The FMI floor: per component its port counts and microseconds per call; the step's sum; the master's."""
+    lines = [
+        f"FMI floor: FMUs that do nothing, at the V.A loop's port counts (pythonfmu), {doc['calls_per_step']} FMI "
+        "calls per step (no fmi2SetReal to an FMU without connected inputs)",
+        f"{'component':<11} {'FMU':<16} {'in':>3} {'out':>4} {'calls':>5} {'SetReal':>8} {'DoStep':>8} "
+        f"{'GetReal':>8}  us",
+    ]
+    for name, c in doc["components"].items():
+        r = doc["per_call_us"]["pythonfmu"][name]
+        lines.append(
+            f"{name:<11} {c['fmu']:<16} {len(c['inputs']):>3} {len(c['outputs']):>4} {c['calls']:>5} "
+            f"{r['set_real']:>8.2f} {r['do_step']:>8.2f} {r['get_real']:>8.2f}"
+        )
+    over = doc["master_overhead_us_per_step"]
+    lines.append(
+        f"one step's calls on pythonfmu: {doc['per_step_us']['pythonfmu']:.1f} us; the master's FMI overhead "
+        f"(master-gs - floor): {'-' if over is None else f'{over:.1f}'} us per step = "
+        f"{_fmt(doc['master_overhead_over_pythonfmu'])} x (target <= {doc['target']:g} x)"
+    )
+    return "\n".join(lines)
 
 
 def _fmt(v: float | None) -> str:
@@ -281,13 +332,23 @@ def add_arguments(p) -> None:  # noqa: ANN001 - an argparse parser
     p.add_argument("--runs", type=int, default=5, help="timed runs per case (default: 5)")
     p.add_argument("--stop-time", type=float, default=None, help="horizon of the timed runs (default: V.A's 50 s)")
     p.add_argument("--no-scaling", action="store_true", help="skip the 10/50/200 s scaling and RSS runs")
+    p.add_argument("--no-fmi-floor", action="store_true", help="skip the FMI floor (empty pythonfmu FMUs, per call)")
+    p.add_argument("--fmi-calls", type=int, default=2000, help="calls per timed batch of the FMI floor (default: 2000)")
 
 
 def run_cli(args, command: str) -> int:  # noqa: ANN001 - argparse namespace
     """Run the benchmark for parsed options, print the tables and write the JSON."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     fmus = Path(args.fmus) if args.fmus else None
-    doc, text = benchmark(fmus, args.runs, args.stop_time, not args.no_scaling, lambda s: print(s, file=sys.stderr))
+    doc, text = benchmark(
+        fmus,
+        args.runs,
+        args.stop_time,
+        not args.no_scaling,
+        lambda s: print(s, file=sys.stderr),
+        not getattr(args, "no_fmi_floor", False),  # tailsitter bench (cosim/cli) has no such options yet
+        getattr(args, "fmi_calls", 2000),
+    )
     doc["command"] = command.strip()
     Path(args.json).write_text(json.dumps(doc, indent=2) + "\n")
     print(text)
