@@ -14,7 +14,11 @@ own code end to end, so that API changes between the two do not matter:
   in-process engine (``cosim.runner.simulate(engine="inprocess")``: the slave classes without FMI); the run
   stops where it leaves its bound (about 11.5 s); ``vb1-ideal``: the ``ideal-actuation`` diagnostic, 0-95 s.
 
-Each child reports the loop's own wall time (imports and the controller's design excluded). Prints the
+Each child reports the loop's own wall time as its tree's engine measures it (imports excluded; the design of
+the controller excluded too, except in 4a9d2cd's floor, whose clock starts before it builds the models: a
+fraction of a second, which on runs shortened by ``--stop-time`` favours this tree). Cut to 5 s, the V.B run
+is still at hover, where M_y and u_inner are round-off (1e-16, range below 1e-12) and their distance says
+nothing; tests/test_baseline_trajectories.py compares the whole runs. Prints the
 medians in microseconds per step, their ratio (the speed-up), and, per case, how far the two trees'
 trajectories are apart: max over the recorded signals of max |new - old| / (max - min of old), the range
 taken at least :data:`FLOOR`.
