@@ -118,6 +118,16 @@ def child(tree: Path, code: str, *args: str) -> str:
     return out.stdout
 
 
+def extract(commit: str, tree: Path) -> Path:
+    """``fmus/`` and ``cosim/`` of ``commit`` (git archive) into a new folder ``tree``; returns it."""
+    tree.mkdir()
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", commit, "fmus", "cosim"], capture_output=True, check=True
+    )
+    subprocess.run(["tar", "-x", "-C", str(tree)], input=archive.stdout, check=True)
+    return tree
+
+
 def keep(n: int, every: int) -> np.ndarray:
     """Indices of the stored steps: every ``every``-th and the last 20."""
     return np.union1d(np.arange(0, n, every), np.arange(max(0, n - 20), n))
@@ -131,12 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     store: dict[str, np.ndarray] = {}
     meta: dict[str, object] = {"commit": args.commit, "runs": {}, "seed": SEED}
     with tempfile.TemporaryDirectory(prefix="baseline_") as tmp:
-        tree = Path(tmp) / "tree"
-        tree.mkdir()
-        archive = subprocess.run(
-            ["git", "-C", str(ROOT), "archive", args.commit, "fmus", "cosim"], capture_output=True, check=True
-        )
-        subprocess.run(["tar", "-x", "-C", str(tree)], input=archive.stdout, check=True)
+        tree = extract(args.commit, Path(tmp) / "tree")
         for name, (scenario, law, step, stop, engine, diagnostic, every) in RUNS.items():
             path = Path(tmp) / f"{name}.npz"
             case = dict(

@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline_trajectories import FLOOR, deviation, speed  # noqa: E402
+from baseline_trajectories import FLOOR, deviation, extract, speed  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "4a9d2cd"
@@ -132,12 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         p.error(f"--cases: unknown {', '.join(unknown)}; allowed: {', '.join(CASES)}")
     with tempfile.TemporaryDirectory(prefix="speedup_") as tmp:
-        base = Path(tmp) / "baseline"
-        base.mkdir()
-        archive = subprocess.run(
-            ["git", "-C", str(ROOT), "archive", args.commit, "fmus", "cosim"], capture_output=True, check=True
-        )
-        subprocess.run(["tar", "-x", "-C", str(base)], input=archive.stdout, check=True)
+        base = extract(args.commit, Path(tmp) / "baseline")
         trees = {args.commit: base, "work tree": ROOT}
         runs: dict[tuple[str, str], list[dict]] = {(c, k): [] for c in names for k in trees}
         for r in range(args.runs):
