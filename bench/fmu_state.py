@@ -33,6 +33,8 @@ settings = {
 }
 out = {}
 for spec in CATALOG:
+    if spec.model_identifier not in settings:  # the disturbance FMUs, not in 4a9d2cd: compared where both have them
+        continue
     cls = getattr(importlib.import_module(f"fmus.{spec.package}.slave"), spec.model_identifier)
     s = cls(instance_name="x")
     vr = {name: i for i, name in enumerate(s._names)}
@@ -80,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         subprocess.run(["tar", "-x", "-C", tmp], input=archive.stdout, check=True)
         old, new = child(Path(tmp), args.calls), child(ROOT, args.calls)
     print(f"FMU state: {args.commit} -> work tree (serialized bytes; us per _get_fmu_state / _set_fmu_state)")
-    for name in new:
+    for name in (n for n in new if n in old):
         o, n = old[name], new[name]
         print(
             f"  {name:<16} {o['bytes']:>7} -> {n['bytes']:>6} B   get {o['get_us']:8.1f} -> {n['get_us']:6.1f} us"
