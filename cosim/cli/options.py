@@ -137,7 +137,11 @@ def add_run_options(
 
 def add_model_options(p: argparse.ArgumentParser, stop_help: str) -> None:
     """What selects and sets up the loop: preset, deviations, controller, FMUs, horizon, step, parameters."""
-    p.add_argument("--preset", default=None, help="literal or reproduction (default: reproduction)")
+    p.add_argument(
+        "--preset",
+        default=None,
+        help="literal, reproduction or extended (this project's extension; default: reproduction)",
+    )
     p.add_argument("--without", action="append", default=[], metavar="DEVIATION", help="revert one deviation")
     p.add_argument("--controller", default=None, help="replace the controller component by this FMU")
     p.add_argument("--fmus", default="dist", type=folder, help="folder of the FMUs (default: dist; built if missing)")

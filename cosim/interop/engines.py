@@ -41,9 +41,14 @@ ENGINES = ("fmpy", "libcosim", "ecos")
 
 #: Options of :class:`cosim.core.master.Master` that follow each engine's protocol exactly.
 MASTER_OPTIONS: dict[str, dict[str, str]] = {
-    "fmpy": {"coupling": "jacobi", "initialization": "zero-inputs", "jacobi_sample": "after-step"},
-    "libcosim": {"coupling": "jacobi", "initialization": "propagate", "jacobi_sample": "after-step"},
-    "ecos": {"coupling": "jacobi", "initialization": "propagate", "jacobi_sample": "after-exchange"},
+    "fmpy": {"coupling": "jacobi", "initialization": "zero-inputs", "jacobi_sample": "after-step", "clock": "sum"},
+    "libcosim": {
+        "coupling": "jacobi",
+        "initialization": "propagate",
+        "jacobi_sample": "after-step",
+        "clock": "nanoseconds",
+    },
+    "ecos": {"coupling": "jacobi", "initialization": "propagate", "jacobi_sample": "after-exchange", "clock": "sum"},
 }
 
 Value = float | str | int | bool

@@ -3,8 +3,10 @@
 A scenario's ``literal`` preset is the paper read literally (every reading of DESIGN.md section 5 at its
 literal value). Its ``reproduction`` preset applies a list of named :class:`Deviation`; each one says what it
 changes, why, and holds the parameter values of both readings, so that any one of them can be reverted alone
-(``--without NAME``) to show what it is needed for. A :class:`Diagnostic` is not a vehicle: it swaps the
-system (e.g. forces applied straight to the plant) to isolate one part of the architecture.
+(``--without NAME``) to show what it is needed for. A scenario may also have an ``extended`` preset: this
+project's extension of the paper (not a reproduction), its own list of deviations, ablated the same way.
+A :class:`Diagnostic` is not a vehicle: it swaps the system (e.g. forces applied straight to the plant) to
+isolate one part of the architecture.
 """
 
 from __future__ import annotations
@@ -14,7 +16,14 @@ from dataclasses import dataclass, field
 from ..core.errors import TailsitterError
 
 Value = float | str | int | bool
-PRESETS = ("literal", "reproduction")
+PRESETS = ("literal", "reproduction", "extended")
+#: What the figures of an ``extended`` run say in their titles.
+EXTENDED_TITLE_NOTE = "preset extended (this project's extension, not a reproduction)"
+
+
+def title_note(preset: str | None) -> str:
+    """The note figure titles carry for a preset: only the ``extended`` preset is marked."""
+    return EXTENDED_TITLE_NOTE if preset == "extended" else ""
 
 
 @dataclass(frozen=True)
@@ -71,14 +80,42 @@ class Scenario:
     diagnostics: tuple[Diagnostic, ...] = field(default=())
     #: Default runaway limits |column| <= limit (the master stops there); ``--max-abs`` adds or overrides.
     limits: dict[str, float] = field(default_factory=dict)
+    #: Deviations of the ``extended`` preset (this project's extension of the paper, not a reproduction).
+    extensions: tuple[Deviation, ...] = field(default=())
+    #: What the ``extended`` preset is, for every output that shows it.
+    extension_note: str = ""
+
+    def _pool(self, preset: str) -> tuple[Deviation, ...]:
+        if preset == "extended" and not self.extensions:
+            raise TailsitterError(f"scenario {self.name} has no extended preset (its presets: literal, reproduction)")
+        return self.extensions if preset == "extended" else self.deviations
+
+    #: The step ``compare`` uses by default, chosen from the step-convergence table (docs/step-convergence.md,
+    #: scripts/step_convergence.py: which metrics agree there with a 10x smaller step within 1 %). None: ``step``.
+    compare_step: float | None = None
+
+    @property
+    def converged_step(self) -> float:
+        """The step of the converged comparison with the paper (``compare_step``, else ``step``)."""
+        return self.step if self.compare_step is None else self.compare_step
+
+    def step_note(self, h: float) -> str:
+        """What a run at step ``h`` is, for reports and figure titles: "" at or below the converged step.
+
+        Above it, the zero-order-hold loop at rate 1/h is a sampled-data autopilot whose metrics are those of that
+        digital loop, not of the paper's continuous-time system (docs/step-convergence.md).
+        """
+        if h <= self.converged_step * (1.0 + 1e-9):
+            return ""
+        return f"a {1.0 / h:.4g} Hz sampled-data autopilot, not the {self.converged_step * 1000:g} ms compare step"
 
     def diagnostic(self, name: str) -> Diagnostic:
         """A diagnostic by name; a one-line error listing the scenario's."""
         return self._named(self.diagnostics, name, "diagnostic")
 
-    def deviation(self, name: str) -> Deviation:
-        """A deviation by name; a one-line error listing the scenario's."""
-        return self._named(self.deviations, name, "deviation")
+    def deviation(self, name: str, preset: str = "reproduction") -> Deviation:
+        """A deviation of a preset's list by name; a one-line error listing that list."""
+        return self._named(self._pool(preset), name, "deviation")
 
     def _named(self, items: tuple, name: str, what: str):  # noqa: ANN202 - a Deviation or a Diagnostic
         for item in items:
@@ -88,14 +125,14 @@ class Scenario:
         raise TailsitterError(f"scenario {self.name} has no {what} {name!r} (its {what}s: {known})")
 
     def active_deviations(self, preset: str, without: tuple[str, ...] = ()) -> tuple[Deviation, ...]:
-        """The deviations a preset applies (all of them for ``reproduction``, minus ``without``)."""
+        """The deviations a preset applies (all of its list for ``reproduction``, ``extended``, minus ``without``)."""
         if preset not in PRESETS:
             raise TailsitterError(f"preset {preset!r} is not one of {', '.join(PRESETS)}")
         for name in without:
-            self.deviation(name)
+            self.deviation(name, "reproduction" if preset == "literal" else preset)
         if preset == "literal":
             return ()
-        return tuple(d for d in self.deviations if d.name not in without)
+        return tuple(d for d in self._pool(preset) if d.name not in without)
 
     def parameters(self, preset: str, law: str, without: tuple[str, ...] = ()) -> dict[str, Value]:
         """``component.variable`` values for a preset and law."""
@@ -104,6 +141,8 @@ class Scenario:
         active = self.active_deviations(preset, without)
         values: dict[str, Value] = dict(self.base)
         values["controller.law"] = law
-        for d in self.deviations:
-            values.update(d.value if d in active else d.literal)
+        for d in self.deviations + self.extensions:
+            values.update(d.literal)
+        for d in active:
+            values.update(d.value)
         return values

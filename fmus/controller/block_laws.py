@@ -85,6 +85,7 @@ class BlockLaws:
     def __init__(self, design: StateTrackingDesign, p: ControllerParams) -> None:
         self.pp = p.law == "mrac-pp"
         self.form = p.pp_gradient
+        self._forms: StageForms | None = None
         self.B = design.B
         self.P = design.P
         self.P_transient = design.P_transient
@@ -222,16 +223,24 @@ class BlockLaws:
             return self._forms.matrix
         return sum(wt * (self._PB_lyapunov.T @ Ej) for wt, Ej in zip(weights, E, strict=True))
 
-    def step(self, K: np.ndarray, y: np.ndarray, pi: np.ndarray, n: int, dt: float) -> np.ndarray:
+    @property
+    def forms(self) -> StageForms | None:
+        """The stage forms the last :meth:`stage_matrix` built (None for mrac); keep them with its matrix."""
+        return self._forms
+
+    def step(
+        self, K: np.ndarray, y: np.ndarray, pi: np.ndarray, n: int, dt: float, forms: StageForms | None = None
+    ) -> np.ndarray:
         """Increment of the gain matrix K over a held step: RK4 of :meth:`rates` on n substeps of dt.
 
-        ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``pi`` = [pi_in; pi_out] (16). Raises
-        BarrierViolation if h_e <= 0 at a stage point (:mod:`.held_step`).
+        ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``forms`` its :attr:`forms` (default:
+        the last built), ``pi`` = [pi_in; pi_out] (16). Raises BarrierViolation if h_e <= 0 at a stage point
+        (:mod:`.held_step`).
         """
         if not self.pp:  # (8): d/dt K_hat = -Gamma pi e^T P B, e linear in w at every stage point
             s, dK_g = y, self._no_K_g
         else:
             D = K[N_PI:] - self._mask_K_e
             args = (self.groups, self.blocks, self._inverse_Gamma_g, self._violation, n, dt)
-            s, dK_g = barrier_step(self._forms, y, D, *args)
+            s, dK_g = barrier_step(forms or self._forms, y, D, *args)
         return np.concatenate(((self._Gamma_pi * pi)[:, None] * (self._pi_mask * s), dK_g))

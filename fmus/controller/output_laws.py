@@ -124,15 +124,23 @@ class OutputLaws:
             return self._forms.matrix
         return sum(wt * (self.PyB.T @ Ej) for wt, Ej in zip(weights, E, strict=True))
 
-    def step(self, K: np.ndarray, y: np.ndarray, pi: np.ndarray, n: int, dt: float) -> np.ndarray:
+    @property
+    def forms(self) -> StageForms | None:
+        """The stage forms the last :meth:`stage_matrix` built (None for mrac-output); keep them with its matrix."""
+        return self._forms if self.pp else None
+
+    def step(
+        self, K: np.ndarray, y: np.ndarray, pi: np.ndarray, n: int, dt: float, forms: StageForms | None = None
+    ) -> np.ndarray:
         """Increment of [K~; K~_g] (19 x 3) over a held step: RK4 of :meth:`rates` on n substeps of dt.
 
-        ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``pi`` the regressor (15) held.
-        Raises BarrierViolation if h_e <= 0 at a stage point (:mod:`.held_step`).
+        ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``forms`` its :attr:`forms` (default:
+        the last built), ``pi`` the regressor (15) held. Raises BarrierViolation if h_e <= 0 at a stage point
+        (:mod:`.held_step`).
         """
         if self._forms is None or not self.pp:  # (16): d/dt K~ = sign Gamma~ pi e~^T P_y B~
             s, dK_g = y, self._no_K_g
         else:
             args = (self.groups, self.blocks, self._inverse_Gamma_g, self._violation, n, dt)
-            s, dK_g = barrier_step(self._forms, y, K[10:] - self.K_e, *args)
+            s, dK_g = barrier_step(forms or self._forms, y, K[10:] - self.K_e, *args)
         return np.concatenate(((self.sign * self.Gamma * pi)[:, None] * s, dK_g))

@@ -28,9 +28,10 @@ import numpy as np
 from ..common.integrate import substeps
 from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
 from .command_pitch import command_pitch_branch, pitch_of_branch
-from .held_step import rk4_weights, stage_times
+from .extended_design import build_design, pitch_dead_zone_center
+from .held_step import StageForms, rk4_weights, stage_times
 from .laws import BarrierViolation
-from .output_design import OUTPUT_ROWS, build_output_design
+from .output_design import OUTPUT_ROWS
 from .output_laws import OutputLaws, unpack_output
 from .output_parameters import OutputParams
 from .reference_model import HeldInputStepper
@@ -59,16 +60,20 @@ class OutputTrackingController:
 
     def __init__(self, params: OutputParams | None = None) -> None:
         self.params = p = params if params is not None else OutputParams.paper()
-        self.design = d = build_output_design(p)
+        self.design = d = build_design(p)
         self.laws = OutputLaws(d, p)
         c = p.common
         self._ref = HeldInputStepper(d.A_ref, d.B_tilde_ref)
         self._tr = HeldInputStepper(d.A_transient)
-        self._weight = c.m * c.g
+        self._weight = pitch_dead_zone_center(p)  # m g: (58) as printed
+        self._trim = d.x_trim  # 0 for the paper's design: x_p as is
+        self._theta_trim = float(d.x_trim[0])
+        self._theta_ref = d.theta_reference  # None: (13) is driven by theta_cmd (58), as printed
         self._aero_hat = (c.rho_hat, c.S_hat, c.l, c.C_l0_hat, c.C_la_hat, c.C_d0_hat, c.C_da_hat)
         self._aero_hat += (c.C_m0_hat, c.C_ma_hat)
         self._feed = p.D_p @ np.linalg.pinv(d.B_p) if p.output_y == "model" else None
-        # x = [e_y,I; x_p] (12) = [s + feed (x_p - x_p(t0)); x_p] from [x_p; s; x_p - x_p(t0)]
+        # x = [e_y,I; x_p - x_trim] (12) = [s + feed (x_p - x_p(t0)); x_p - x_trim]
+        # from [x_p - x_trim; s; x_p - x_p(t0)]
         self._x_of = np.zeros((9, 15))
         self._x_of[3:, :6], self._x_of[:3, 6:9] = np.eye(6), np.eye(3)
         if self._feed is not None:
@@ -77,7 +82,7 @@ class OutputTrackingController:
         self._M_norms = np.zeros((18, 9))
         self._M_norms[:9] = d.M
         self._M_norms[12:14, 3:5], self._M_norms[14:, 5:] = d.M[3:5, 3:5], d.M[5:, 5:]
-        self._forms: dict[tuple[float, int], tuple[np.ndarray, float]] = {}
+        self._forms: dict[tuple[float, int], tuple[np.ndarray, float, StageForms | None]] = {}
         self.k = self.laws.initial_gains(d, p)
         self.t = 0.0
         self.s = np.zeros(3)
@@ -86,13 +91,15 @@ class OutputTrackingController:
         self.e_tr = np.zeros(9)
         self.started = False
         self.advanced = False
-        self._hold: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._hold: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ state
     @property
     def k(self) -> np.ndarray:
-        """The flat gain vector [K~, K~_g] (row-major; a copy, assign to set it)."""
-        return self._K.ravel().copy()
+        """The flat gain vector [K~, K~_g] (row-major; a read-only copy: assign to set it)."""
+        k = self._K.ravel().copy()
+        k.flags.writeable = False  # c.k[i] = v would change a copy only: refused instead of lost
+        return k
 
     @k.setter
     def k(self, value: np.ndarray) -> None:
@@ -123,7 +130,7 @@ class OutputTrackingController:
     def augmented(self, x_p: np.ndarray) -> np.ndarray:
         """x = [e_y,I; x_p] (12) for the current s and x_p."""
         e_I = self.s if self._feed is None else self.s + self._feed @ (x_p - self.x_p0)
-        return np.concatenate((e_I, x_p))
+        return np.concatenate((e_I, x_p - self._trim))
 
     def start(self, t0: float, plant_state: Mapping[str, float] | Sequence[float] | np.ndarray) -> None:
         """x~_ref(t0) = [0; x_ref0] (13) (or its trim), e~_tr(t0) = x(t0) - x~_ref(t0) (41); e~(t0) must lie in (32)."""
@@ -135,9 +142,10 @@ class OutputTrackingController:
         trim = self.params.integral_start == "trim"
         K = self.design.K_LQR
         self.x_p0 = x_p.copy()
+        x_p, x_ref0 = x_p - self._trim, x_ref0 - self._trim
         self.s = integral_trim(K, x_p) if trim else np.zeros(3)
         self.x_ref = np.concatenate((integral_trim(K, x_ref0) if trim else np.zeros(3), x_ref0))
-        e0 = self.augmented(x_p) - self.x_ref
+        e0 = self.augmented(self.x_p0) - self.x_ref
         if self.laws.pp:
             eMe = self.laws.weighted(e0)
             if not eMe < self.laws.level:
@@ -203,7 +211,9 @@ class OutputTrackingController:
         branch = command_pitch_branch(F_X, F_Z, self._weight, c.eps_X, c.eps_Z)
         theta_cmd = pitch_of_branch(branch, F_X, F_Z)
         M_y = moment_y(u_in, aero)
-        self._hold = (x_p, np.array([theta_cmd, xu, zu]), pi)
+        y_cmd = np.array([theta_cmd, xu, zu])
+        y_ref = y_cmd if self._theta_ref is None else np.array([self._theta_ref, xu, zu])
+        self._hold = (x_p, x_p[_ROWS] - y_cmd, y_ref, pi)
         Me = (self._M_norms @ e).tolist()
         e, e_I = e.tolist(), xa[:3].tolist()
         eMe = sum(map(float.__mul__, e, Me[:9]))
@@ -222,7 +232,7 @@ class OutputTrackingController:
             "L_hat": aero.L_hat,
             "D_hat": aero.D_hat,
             "M_hat": aero.M_hat,
-            "theta_ref": x_ref[3],
+            "theta_ref": x_ref[3] + self._theta_trim,
             "x_ref": x_ref[5],
             "z_ref": x_ref[6],
             "K_norm": self._K_norm,
@@ -236,40 +246,41 @@ class OutputTrackingController:
         return out
 
     # ---------------------------------------------------------------- advance
-    def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, float]:
-        """The rows of :meth:`OutputLaws.stage_matrix`, applied to w at each step of length h (cached), and the
-        length of half a substep.
+    def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, float, StageForms | None]:
+        """The rows of :meth:`OutputLaws.stage_matrix`, applied to w at each step of length h (cached), the
+        length of half a substep and the law's stage forms of that matrix (a host may alternate step lengths:
+        libcosim's differ by ulps).
 
-        w = [x_p; s; x_p - x_p(t0); x~_ref(t); e~_tr(t); y_cmd] (36). x(tau) = x(t) + (tau - t) [C_p x_p - y_cmd; 0]
-        (s is linear in time), e~(tau_j) = x(tau_j) - Phi_j x~_ref - Gamma_j y_cmd and eps~(tau_j) = e~(tau_j) -
-        Phi_tr,j e~_tr (e~_tr held for the classical law), with the exact transitions of (13) and (41).
+        w = [x_p - x_trim; s; x_p - x_p(t0); x~_ref(t); e~_tr(t); y_ref; C_p x_p - y_cmd] (39). x(tau) = x(t) +
+        (tau - t) [C_p x_p - y_cmd; 0] (s is linear in time), e~(tau_j) = x(tau_j) - Phi_j x~_ref - Gamma_j y_ref
+        and eps~(tau_j) = e~(tau_j) - Phi_tr,j e~_tr (e~_tr held for the classical law), with the exact
+        transitions of (13) and (41). y_ref is y_cmd, except under a design with a theta_reference
+        (:mod:`.extended_design`), where (13) is driven by [theta_reference, x_user, z_user].
         """
         key = (h, n)
         hit = self._forms.get(key)
         if hit is None:
-            base, lift = np.zeros((9, 36)), np.zeros((9, 36))  # x(t) and d/dt x = [C_p x_p - y_cmd; 0]
+            base, lift = np.zeros((9, 39)), np.zeros((9, 39))  # x(t) and d/dt x = [C_p x_p - y_cmd; 0]
             base[:, :15] = self._x_of
-            for i, row in enumerate(OUTPUT_ROWS):
-                lift[i, row] = 1.0
-            lift[:3, 33:] = -np.eye(3)
+            lift[:3, 36:] = np.eye(3)
             I9 = np.eye(9)
             E, F = [], []
             for tau in stage_times(h, n):
                 Phi, Gam = self._ref.transition(tau)
                 Ej = base + tau * lift
-                Ej[:, 15:24], Ej[:, 33:] = -Phi, Ej[:, 33:] - Gam
+                Ej[:, 15:24], Ej[:, 33:36] = -Phi, -Gam
                 Fj = Ej.copy()
                 Fj[:, 24:33] = -self._tr.transition(tau)[0] if self.laws.pp else -I9
                 E.append(Ej)
                 F.append(Fj)
             law = self.laws.stage_matrix(np.array(E), np.array(F), rk4_weights(n, h / n))
-            hit = self._forms[key] = (law, 0.5 * h / n)
-            if len(self._forms) > 16:
+            hit = self._forms[key] = (law, 0.5 * h / n, self.laws.forms)
+            if len(self._forms) > 64:
                 self._forms.clear()
         return hit
 
     def advance(self, t: float, h: float) -> None:
-        """Integrate s, x~_ref, e~_tr and the gains over [t, t + h] with x_p, y_cmd and pi held.
+        """Integrate s, x~_ref, e~_tr and the gains over [t, t + h] with x_p, y_cmd (y_ref) and pi held.
 
         On a BarrierViolation ("mrac-pp-output", h_e <= 0 at an RK4 stage) the state is left at t and the
         error re-raised.
@@ -278,20 +289,20 @@ class OutputTrackingController:
             raise RuntimeError(f"advance(t = {t:g}) needs outputs() at the start of the step")
         if not (h > 0.0 and math.isfinite(h)):
             raise ValueError(f"step h = {h!r}: must be finite and > 0")
-        x_p, y_cmd, pi = self._hold
+        x_p, ds, y_ref, pi = self._hold
         n = substeps(h, self.params.common.h_max_ctrl)
-        matrix, half = self._stage_matrix(h, n)
-        w = np.concatenate((x_p, self.s, x_p - self.x_p0, self._x_ref, self._e_tr, y_cmd))
-        dK = self.laws.step(self._K, matrix @ w, pi, n, h / n)
+        matrix, half, forms = self._stage_matrix(h, n)
+        w = np.concatenate((x_p - self._trim, self.s, x_p - self.x_p0, self._x_ref, self._e_tr, y_ref, ds))
+        dK = self.laws.step(self._K, matrix @ w, pi, n, h / n, forms)
         x_ref, e_tr = self._x_ref, self._e_tr  # (13) and (41) exactly, half a substep at a time, as 4a9d2cd
         for _ in range(2 * n):
-            x_ref = self._ref.step(x_ref, half, y_cmd)
+            x_ref = self._ref.step(x_ref, half, y_ref)
             if self.laws.pp:
                 e_tr = self._tr.step(e_tr, half)
         self._K += dK
         self._gains_moved()
         self._x_ref, self._e_tr = x_ref, e_tr
-        self.s = self.s + h * (x_p[_ROWS] - y_cmd)
+        self.s = self.s + h * ds
         self.t = t + h
         self.advanced = True
         self._hold = None

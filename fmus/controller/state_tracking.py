@@ -23,7 +23,7 @@ from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
 from .block_laws import N_IN, N_PI, BlockLaws, gain_matrix, gain_vector, unpack
 from .command_pitch import command_pitch_branch, pitch_of_branch
 from .design import build_design, check_inside
-from .held_step import rk4_weights, stage_times
+from .held_step import StageForms, rk4_weights, stage_times
 from .parameters import ControllerParams
 from .reference_model import HeldInputStepper, reference_command_inner, reference_command_outer
 from .regressors import phi_inner_terms, phi_outer_terms, pi_inner_terms, pi_outer_terms
@@ -87,7 +87,7 @@ class StateTrackingController:
             p.C_ma_hat,
         )
         self._K_P_outer, self._K_D_outer = p.K_P_outer.tolist(), p.K_D_outer.tolist()
-        self._matrices: dict[tuple[float, int], tuple[np.ndarray, int, np.ndarray]] = {}
+        self._matrices: dict[tuple[float, int], tuple[np.ndarray, int, np.ndarray, StageForms | None]] = {}
         # [pi_in; pi_out; e] -> [u (7)/(23); M e; M_inner e_inner; M_outer e_outer]: the gain matrix K
         # (:func:`gain_matrix`; without K_g for mrac, whose law (7) has none) in the first three columns
         self._outputs = np.zeros((N_PI + 6, 15))
@@ -103,8 +103,10 @@ class StateTrackingController:
     # ------------------------------------------------------------------ state
     @property
     def k(self) -> np.ndarray:
-        """The flat gain vector [K_inner, K_outer, K_g] (a copy; assign to set it)."""
-        return gain_vector(self._K)
+        """The flat gain vector [K_inner, K_outer, K_g] (a read-only copy: assign to set it)."""
+        k = gain_vector(self._K)
+        k.flags.writeable = False  # c.k[i] = v would change a copy only: refused instead of lost
+        return k
 
     @k.setter
     def k(self, value: np.ndarray) -> None:
@@ -265,9 +267,10 @@ class StateTrackingController:
         return out
 
     # ---------------------------------------------------------------- advance
-    def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, int, np.ndarray]:
+    def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, int, np.ndarray, StageForms | None]:
         """Rows applied to w at each step of length h (cached): the law's (:meth:`BlockLaws.stage_matrix`), then
-        [x_ref; e_tr; r] after half a substep; their number; and the transition of half a substep.
+        [x_ref; e_tr; r] after half a substep; their number; the transition of half a substep; the law's stage
+        forms of that matrix (a host may alternate step lengths: libcosim's differ by ulps).
 
         w = [x_p; x_ref(t); e_tr(t); r] (21): e(tau_j) = x_p - Phi_j x_ref - Gamma_j r, eps(tau_j) = e(tau_j) -
         Phi_tr,j e_tr (e_tr held for mrac), Phi_j, Gamma_j and Phi_tr,j the exact transitions of (3) and (31).
@@ -290,8 +293,8 @@ class StateTrackingController:
             if self.laws.pp:
                 half[6:12, 6:12] = self._tr.transition(0.5 * h / n)[0]
             carry = np.hstack((np.zeros((15, 6)), half))  # w = [x_p; x_ref; e_tr; r] -> after half a substep
-            hit = self._matrices[key] = (np.vstack((law, carry)), len(law), half)
-            if len(self._matrices) > 16:
+            hit = self._matrices[key] = (np.vstack((law, carry)), len(law), half, self.laws.forms)
+            if len(self._matrices) > 64:
                 self._matrices.clear()
         return hit
 
@@ -308,9 +311,9 @@ class StateTrackingController:
             raise ValueError(f"step h = {h!r}: must be finite and > 0")
         x_p, r, pi_in, pi_out = self._hold
         n = substeps(h, self.params.h_max_ctrl)
-        matrix, rows, half = self._stage_matrix(h, n)
+        matrix, rows, half, forms = self._stage_matrix(h, n)
         y = matrix @ np.array([*x_p, *self._zeta, *r])
-        dK = self.laws.step(self._K, y[:rows], np.array(pi_in + pi_out), n, h / n)
+        dK = self.laws.step(self._K, y[:rows], np.array(pi_in + pi_out), n, h / n, forms)
         zeta = y[rows:]
         for _ in range(2 * n - 1):  # (3) and (31) exactly, half a substep at a time
             zeta = half @ zeta
