@@ -13,6 +13,7 @@ from testfmus import build_stair, build_typed, typed_module
 from cosim.bench import floor
 from cosim.core.errors import SystemDescriptionError
 from cosim.core.fmi import FmiStepper
+from cosim.core.grid import TimeGrid
 from cosim.core.kernel import Kernel
 from cosim.core.master import Master, simulate
 from cosim.core.stepper import CallFailed, Stepper
@@ -122,6 +123,26 @@ def test_a_stop_time_off_the_grid_ends_with_a_shorter_last_step(test_fmus: Path)
     assert r.completed
     np.testing.assert_array_equal(r.time, [0.0, 0.25, 0.5, 0.75, 1.0, 1.1])
     assert r["t.clock"][-1] == 1.0 + (1.1 - 1.0)  # the FMU stepped t + h with h = 1.1 - 1.0
+
+
+def test_the_engines_clocks_are_their_arithmetic_to_the_bit() -> None:
+    """libcosim's clock (cosim/time.hpp): integer nanoseconds, t_k = k h_ns / 1e9 rounded once, h_k = t_k+1 - t_k,
+    so t_k + h_k = t_k+1 exactly; fmpy.ssp's and ecos's: t += h in floating point."""
+    ns = TimeGrid(0.0, 2.5, 0.01, "nanoseconds")
+    assert ns.n == 250
+    for k in range(ns.n):
+        assert ns.times[k] == (k * 10_000_000) / 1e9
+        assert ns.times[k] + ns.step(k) == ns.times[k + 1]
+    assert len({ns.step(k) for k in range(ns.n)}) > 1  # the steps differ by ulps: what a model is handed
+    added = TimeGrid(0.0, 2.5, 0.01, "sum")
+    t = 0.0
+    for k in range(added.n):
+        assert added.times[k] == t and added.step(k) == 0.01
+        t += 0.01
+    assert added.times[-1] == t == 2.4999999999999907  # 250 additions of 0.01 end short of 2.5
+    np.testing.assert_array_equal(TimeGrid(0.0, 2.5, 0.01).times, 0.01 * np.arange(251))
+    with pytest.raises(SystemDescriptionError, match="clock = 'wall'"):
+        TimeGrid(0.0, 1.0, 0.1, "wall")
 
 
 # ------------------------------------------------------------ failures, every engine

@@ -20,11 +20,10 @@ from cosim.loop.systems import closed_loop
 #: coupling this loop leaves its constraint set at 0.51 s (test_closed_loop.py), so the run stops at 0.5 s.
 HOLDING = {"controller.law": "mrac-pp", "controller.K_hat0_scale": 1.0}
 MRAC_STOP = 0.5
-#: The PD loop runs until just before the jump of (65) at 2.5 s: fmpy.ssp and ecos add up t += h in
-#: floating point (250 steps of 0.01 s end at 2.4999999999999907 s), so an event at a communication point
-#: lands one step later in them than in the master and libcosim (integer nanoseconds).
-PD_STOP = 2.4
-TOLERANCE = 1e-9
+#: The PD loop runs past the jump of (65) at 2.5 s: fmpy.ssp and ecos add up t += h in floating point (250
+#: steps of 0.01 s end at 2.4999999999999907 s), so the jump lands one step later in them than in libcosim
+#: (integer nanoseconds); the master on each engine's clock (MASTER_OPTIONS) does the same.
+PD_STOP = 3.0
 
 
 @pytest.fixture(scope="module")
@@ -49,11 +48,15 @@ def test_the_archive_is_ssp_1_0_with_every_connection_fmu_parameter_and_the_expe
 
 
 def test_libcosim_and_ecos_equal_the_masters_jacobi(fmu_dir: Path, mrac_ssp: Path) -> None:
+    """On the engine's own clock and protocol the master makes the same calls: the records agree to the bit.
+
+    (On the master's default clock they do not: libcosim's steps differ from 0.01 s by ulps, and this loop,
+    whose M_y reaches 413 N m at the 0.01 s step, amplifies that to 1e-9 in 0.5 s.)"""
     rows = compare_engines(closed_loop().with_parameters(HOLDING), fmu_dir, MRAC_STOP, 0.01, ("libcosim", "ecos"))
     for r in rows:
         assert r.engine_result.completed and r.master_result.completed, r.engine
         assert len(r.engine_result.time) == 50 and r.differences, r.engine
-        assert r.max_relative < TOLERANCE, (r.engine, r.worst, r.max_relative)
+        assert r.max_relative == 0.0, (r.engine, r.worst, r.max_relative)
     gs = simulate(closed_loop().with_parameters(HOLDING), fmu_dir, MRAC_STOP, 0.01)
     ecos = rows[1].engine_result
     assert np.max(np.abs(gs["plant.z"][1:] - ecos["plant.z"])) > 1e-4  # and Gauss-Seidel is another trajectory
@@ -80,8 +83,8 @@ def test_the_pd_loop_in_all_three_engines_equals_the_master(fmu_dir: Path, tmp_p
         assert 'source="resources/PDController.fmu"' in zf.read("SystemStructure.ssd").decode()
     system = closed_loop().with_component("controller", "PDController.fmu")
     for r in compare_engines(system, fmu_dir, PD_STOP, 0.01, engines.ENGINES):
-        assert r.engine_result.completed and len(r.engine_result.time) == 240, r.engine
-        assert r.max_relative < TOLERANCE, (r.engine, r.worst, r.max_relative)
+        assert r.engine_result.completed and len(r.engine_result.time) == 300, r.engine
+        assert r.max_relative == 0.0, (r.engine, r.worst, r.max_relative)
 
 
 def test_sampling_after_the_exchange_changes_records_not_the_trajectory(fmu_dir: Path) -> None:

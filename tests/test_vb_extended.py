@@ -125,7 +125,9 @@ def test_chain_weights_place_the_predicted_spectrum(design) -> None:
 def _hover_loop(p: OutputParams, K_g: str) -> tuple[FrozenLoop, OutputTrackingController]:
     c = OutputTrackingController(p)
     c.start(0.0, HOVER)
-    c.k[N_K:] = 0.0 if K_g == "zero" else c.design.K_e.ravel()
+    k = c.k.copy()
+    k[N_K:] = 0.0 if K_g == "zero" else c.design.K_e.ravel()
+    c.k = k
     return FrozenLoop(c, PlantParameters.table2()), c
 
 

@@ -3,6 +3,13 @@
 Every step has the length ``h`` except, when the stop time is not a whole number of steps, the last one,
 which is shorter and ends exactly at the stop time. A stop time within 1e-9 (relative) of a whole number
 of steps is that whole number: t_k = t_0 + k h for every k, as a host adding nothing but k h would have it.
+
+Clocks (``clock``): ``float`` (default) is that arithmetic, every step exactly ``h``. ``nanoseconds`` is
+libcosim's (``cosim/time.hpp``): t_0 and h truncated to whole nanoseconds, t_k = (t_0 + k h) [ns] / 1e9
+rounded once, and the step handed to the units t_k+1 - t_k, so that t_k + h_k = t_k+1 holds exactly and h_k
+varies by a few ulps from step to step. ``sum`` is fmpy.ssp's and ecos's: t_k+1 = t_k + h added up in
+floating point (250 steps of 0.01 s end at 2.4999999999999907 s), every step h. A host on one of these clocks
+and this kernel on the same give its units the same arguments to the bit.
 """
 
 from __future__ import annotations
@@ -12,6 +19,9 @@ import math
 import numpy as np
 
 from .errors import SystemDescriptionError
+
+#: The clocks of the grid (module text).
+CLOCKS = ("float", "nanoseconds", "sum")
 
 #: Most communication points a run may have (the recorded table is preallocated: 8 bytes a value).
 MAX_POINTS = 50_000_000
@@ -27,12 +37,14 @@ class TimeGrid:
         last_step: Length of the last step [s] (``h`` unless the stop time is not a whole number of steps).
     """
 
-    def __init__(self, start: float, stop: float, h: float) -> None:
+    def __init__(self, start: float, stop: float, h: float, clock: str = "float") -> None:
         for name, value in (("start time", start), ("stop time", stop), ("step", h)):
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise SystemDescriptionError(f"{name} = {value!r} must be a finite number of seconds")
         if not h > 0:
             raise SystemDescriptionError(f"step = {h!r} must be a positive number of seconds")
+        if clock not in CLOCKS:
+            raise SystemDescriptionError(f"clock = {clock!r}: must be one of {', '.join(CLOCKS)}")
         if not stop > start:
             raise SystemDescriptionError(f"stop time {stop!r} must be after the start time {start!r}")
         span = (stop - start) / h
@@ -52,7 +64,25 @@ class TimeGrid:
             self.times = np.append(start + h * np.arange(full + 1), stop)
             self.last_step = float(stop - self.times[full])
         self.h = float(h)
+        self._steps: np.ndarray | None = None
+        if clock == "nanoseconds":
+            start_ns, h_ns = int(start * 1e9), int(h * 1e9)  # duration_cast: toward zero
+            if h_ns < 1:
+                raise SystemDescriptionError(f"step = {h!r} s is below one nanosecond, libcosim's clock tick")
+            ticks = [start_ns + k * h_ns for k in range(self.n)] + [int(stop * 1e9)]
+            self.times = np.array([t / 1_000_000_000 for t in ticks])  # int / int: rounded once
+            self._steps = np.diff(self.times)
+            self.last_step = float(self._steps[-1])
+        elif clock == "sum":
+            t, times = float(start), [float(start)]
+            for _ in range(self.n - 1):
+                t += self.h
+                times.append(t)
+            times.append(t + self.last_step if self.last_step == self.h else float(stop))
+            self.times = np.array(times)
 
     def step(self, k: int) -> float:
         """Length of step k (from t_k to t_k+1)."""
+        if self._steps is not None:
+            return float(self._steps[k])
         return self.last_step if k == self.n - 1 else self.h

@@ -209,6 +209,7 @@ class Kernel:
         progress: Callable[[int, int], None] | None = None,
         stream: Path | None = None,
         stop_on_ground: bool | str = False,
+        clock: str = "float",
     ) -> Results:
         """Run from ``start_time`` to ``stop_time`` with communication step ``step``.
 
@@ -216,10 +217,11 @@ class Kernel:
         stops the run once the altitude column (``True``: ``plant.z``, Z down) is below 0 after take-off.
         ``progress(k, n)`` is called as the run goes. With ``stream``, every row is also written to that
         CSV file as the run goes (flushed in chunks), so a killed run leaves the rows before the kill.
+        ``clock`` is the time grid's arithmetic (:data:`~cosim.core.grid.CLOCKS`; ``nanoseconds``: libcosim's).
         SIGINT (Ctrl-C) ends the run at the current step with the reason :data:`INTERRUPTED`. Calling
         :meth:`run` again starts from fresh instances.
         """
-        grid = TimeGrid(start_time, stop_time, step)
+        grid = TimeGrid(start_time, stop_time, step, clock)
         rules = StopRules(self.real_columns, max_abs, stop_on_ground, components=list(self.units))
         self.initialize(start_time, stop_time)
         n, times = grid.n, grid.times

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from ..common.controller_ports import PLANT_STATE as _PLANT
-from ..common.controller_ports import REFERENCE_SIGNALS as _REFERENCE
-from ..common.slave import PortSlave
-from .pd import PDGains, pd_control
-from .ports import GAIN_NAMES, OUTPUTS, PORTS
+import operator
 
-_OUTPUTS = tuple(p.name for p in OUTPUTS)  # the fields of PDOutputs, in port order
+from ..common.controller_ports import PLANT_STATE, REFERENCE_SIGNALS
+from ..common.slave import PortSlave
+from .pd import PDGains, PDOutputs, pd_control
+from .ports import GAIN_NAMES, PORTS
+
+_PLANT = operator.itemgetter(*PLANT_STATE)
+_REFERENCE = operator.itemgetter(*REFERENCE_SIGNALS)
 
 
 class PDController(PortSlave):
@@ -20,10 +22,10 @@ class PDController(PortSlave):
     def setup(self) -> None:
         self.gains = PDGains(**{name: float(self.values[name]) for name in GAIN_NAMES})  # type: ignore[arg-type]
 
+    def model_state(self) -> None:
+        return None  # stateless: every attribute is built from the parameters
+
     def evaluate(self) -> None:
         v = self.values
-        plant = tuple(float(v[n]) for n in _PLANT)  # type: ignore[arg-type]
-        reference = tuple(float(v[n]) for n in _REFERENCE)  # type: ignore[arg-type]
-        out = pd_control(plant, reference, self.gains)  # type: ignore[arg-type]
-        for name in _OUTPUTS:
-            v[name] = getattr(out, name)
+        out = pd_control(_PLANT(v), _REFERENCE(v), self.gains)
+        v.update(zip(PDOutputs._fields, out, strict=True))

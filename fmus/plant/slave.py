@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..common.slave import PortSlave
-from .dynamics import STATE_NAMES, PlantParameters, aero, initial_state, step, step_forces
+from .dynamics import STATE_NAMES, Aero, PlantParameters, aero, initial_state, step, step_forces
 from .ports import INITIAL, PHYSICAL, PORTS
 
 
@@ -26,11 +26,9 @@ class QuadBiplane(PortSlave):
         self.wind = (float(v["w_x"]), float(v["w_z"]))  # type: ignore[arg-type]
 
     def evaluate(self) -> None:
-        v, s = self.values, self.state
-        for i, name in enumerate(STATE_NAMES):
-            v[name] = float(s[i])
-        a = aero(s, self.params, self.wind)
-        v["alpha"], v["gamma"], v["L"], v["D"], v["M_a"] = a
+        v = self.values
+        v.update(zip(STATE_NAMES, self.state.tolist(), strict=True))
+        v.update(zip(Aero._fields, aero(self.state, self.params, self.wind), strict=True))
 
     def advance(self, t: float, h: float) -> None:
         v = self.values
@@ -40,3 +38,11 @@ class QuadBiplane(PortSlave):
             self.state = step_forces(self.state, *forces, self.params, h, self.h_max, w)
             return
         self.state = step(self.state, float(v["T_upper"]), float(v["T_lower"]), self.params, h, self.h_max, w)  # type: ignore[arg-type]
+
+    def model_state(self) -> list[float]:
+        return [*self.state.tolist(), *self.wind]
+
+    def set_model_state(self, state: object) -> None:
+        *x, w_x, w_z = state  # type: ignore[misc]
+        self.state = np.array(x, dtype=float)
+        self.wind = (float(w_x), float(w_z))

@@ -20,10 +20,9 @@ def hover_check(values, kg="zero"):
     c = OutputTrackingController(p)
     hover = {"x": 0.0, "z": 0.0, "vx": 0.0, "vz": 0.0, "theta": math.pi / 2, "q": 0.0}
     c.start(0.0, hover)
-    if kg == "zero":
-        c.k[N_K:] = 0.0
-    else:
-        c.k[N_K:] = c.design.K_e.ravel()
+    k = c.k.copy()
+    k[N_K:] = 0.0 if kg == "zero" else c.design.K_e.ravel()
+    c.k = k
     loop = FrozenLoop(c, PlantParameters.table2())
     J = loop.jacobian(loop_state(hover, c.s))
     return spectrum(J), c.design

@@ -28,11 +28,14 @@ print("as run              ", np.round(eig(ctrl, snap["plant"]), 3))
 import copy
 
 c2 = copy.deepcopy(ctrl)
-c2.k[N_K:] = 0.0
+k2 = c2.k.copy()
+k2[N_K:] = 0.0
+c2.k = k2
 print("K_g = 0             ", np.round(eig(c2, snap["plant"]), 3))
 c3 = copy.deepcopy(ctrl)
-c3.k[:] = ctrl.laws.initial_gains(ctrl.design, ctrl.params)
-c3.k[N_K:] = 0.0
+k3 = ctrl.laws.initial_gains(ctrl.design, ctrl.params).copy()
+k3[N_K:] = 0.0
+c3.k = k3
 print("K nominal, K_g = 0  ", np.round(eig(c3, snap["plant"]), 3))
 noaero = dataclasses.replace(snap["plant"], rho=0.0)
 print("nominal, rho = 0    ", np.round(eig(c3, noaero), 3))
