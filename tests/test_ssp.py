@@ -78,7 +78,7 @@ def test_the_pd_loop_in_all_three_engines_equals_the_master(fmu_dir: Path, tmp_p
     argv = ["engines", "--system", "closed-loop", "--controller", "PDController", "--fmus", str(fmu_dir)]
     assert main([*argv, "--stop-time", str(PD_STOP), "--ssp", str(ssp)]) == 0
     table = capsys.readouterr().out
-    assert table.count("agree") == 3 and "DIFFER" not in table
+    assert table.count("identical") == 3 and "DIFFER" not in table  # each engine on its own clock: to the bit
     with zipfile.ZipFile(ssp) as zf:
         assert 'source="resources/PDController.fmu"' in zf.read("SystemStructure.ssd").decode()
     system = closed_loop().with_component("controller", "PDController.fmu")

@@ -43,7 +43,10 @@ class EngineComparison:
 
     @property
     def worst(self) -> str:
-        return max(self.differences, key=self.differences.__getitem__) if self.differences else "-"
+        """The column of the largest difference; "-" if there is none, or every column is equal to the bit."""
+        if not self.differences or self.max_relative == 0.0:
+            return "-"
+        return max(self.differences, key=self.differences.__getitem__)
 
     def agrees(self, tolerance: float) -> bool:
         """Same outcome (both complete, or both stop) and every common value within ``tolerance``."""
@@ -81,7 +84,9 @@ def engines_table(rows: list[EngineComparison], tolerance: float) -> str:
             return f"completed {end:g} s" if res.completed else f"stopped at {end:g} s"
 
         diff = f"{r.max_relative:.3g}" if r.differences else "no common row"
-        verdict = "agree" if r.agrees(tolerance) else "DIFFER"
+        verdict = (
+            ("identical" if r.differences and r.max_relative == 0.0 else "agree") if r.agrees(tolerance) else "DIFFER"
+        )
         lines.append(
             f"{r.engine:<9} {opts:<40} {outcome(r.engine_result):<24} {outcome(r.master_result):<24} "
             f"{diff:<15} {r.worst}  {verdict}"
