@@ -12,6 +12,7 @@ from cosim.campaign.stats import (
     Z95,
     ecdf,
     kept_bound,
+    mcnemar_exact,
     quantiles,
     spearman,
     strongest_pair,
@@ -80,3 +81,13 @@ def test_strongest_pair_finds_the_correlated_inputs() -> None:
     a, b, rho = strongest_pair(columns)
     assert (a, b) == ("b", "c") and rho == pytest.approx(1.0)
     assert strongest_pair({"a": t}) is None
+
+
+def test_mcnemar_exact_against_its_binomial_closed_form_and_scipy() -> None:
+    assert mcnemar_exact(10, 0) == pytest.approx(2 * 0.5**10)  # all 10 discordant pairs one way
+    assert mcnemar_exact(0, 0) == 1.0 and mcnemar_exact(3, 3) == 1.0
+    assert mcnemar_exact(2, 7) == mcnemar_exact(7, 2)  # two-sided
+    for b, c in ((2, 7), (5, 20), (40, 55)):
+        assert mcnemar_exact(b, c) == pytest.approx(stats.binomtest(min(b, c), b + c, 0.5).pvalue, rel=1e-12)
+    with pytest.raises(ValueError, match="discordant pairs"):
+        mcnemar_exact(-1, 2)

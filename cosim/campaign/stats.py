@@ -123,3 +123,19 @@ def strongest_pair(columns: dict[str, Sequence[float]]) -> tuple[str, str, float
             if rho is not None and (best is None or abs(rho) > abs(best[2])):
                 best = (a, b, rho)
     return best
+
+
+def mcnemar_exact(only_first: int, only_second: int) -> float:
+    """Two-sided exact McNemar p-value for paired yes/no outcomes: ``only_first`` pairs where the event happened
+    in the first condition only, ``only_second`` in the second only (the concordant pairs do not enter).
+
+    Under the null (the condition does not change the chance of the event) each discordant pair falls either way
+    with probability 1/2: p = min(1, 2 P[Binomial(b + c, 1/2) <= min(b, c)]) (McNemar, Psychometrika 12, 1947;
+    the exact binomial form). 1.0 when there is no discordant pair.
+    """
+    if only_first < 0 or only_second < 0:
+        raise ValueError(f"discordant pairs = ({only_first}, {only_second}): counts must be >= 0")
+    n = only_first + only_second
+    if n == 0:
+        return 1.0
+    return float(min(1.0, 2.0 * stats.binom.cdf(min(only_first, only_second), n, 0.5)))
