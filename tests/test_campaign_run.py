@@ -232,3 +232,33 @@ def test_samples_equal_to_the_nominal_give_the_nominal_metrics(tmp_path: Path) -
     assert "| mrac-pp | 3 | 1.000 | 0.000 [0.000, 0.561] (0/3) | completed: 3 |" in text
     assert "| PDController | 3 | 1.000 | no bound | completed: 3 |" in text
     assert {p.name for p in figures} == {"envelopes.png", "ecdf.png"}  # no sampled parameter: no sensitivity
+
+
+def test_the_report_of_a_campaign_with_a_seed_and_a_diverged_law(tmp_path: Path) -> None:
+    """A seed parameter (the turbulence study's wind.seed) has no rank correlation: the report leaves it out of the
+    Spearman table (it raised KeyError); a diverged law's bound ratio of 1e275 or inf is counted, not drawn (a log
+    axis up to it ticked past the largest double: OverflowError)."""
+    text = SPEC.replace('laws = ["mrac-pp", "mrac", "PDController"]', 'laws = ["mrac", "PDController"]')
+    text = text.replace(
+        "[parameters.",
+        'disturbances = { wind = "dryden" }\n\n[parameters."wind.seed"]\ndistribution = "seed"\n\n[parameters.',
+        1,
+    )
+    path = _spec_file(tmp_path, text)
+    spec = load_spec(path)
+    store = CampaignStore(tmp_path / "out", spec)
+    store.open(False, text)
+    for task in build_tasks(spec):
+        store.write(run_task(task))
+    report, paths = write_report(tmp_path / "out")
+    body = report.read_text()
+    assert "| law | plant.C_la | plant.m |" in body and "wind.seed" not in body.split("Which uncertainty")[1]
+    assert "sensitivity_mrac.png" in {p.name for p in paths}
+    rows = pd.read_parquet(tmp_path / "out" / RESULTS)
+    from cosim.campaign import figures
+
+    mrac = rows[rows["law"] == "mrac"].copy()
+    mrac.loc[mrac.index[1], "bound_ratio_max"] = 6.0e274  # what the V.A turbulence study's classical runs reached
+    mrac.loc[mrac.index[2], "bound_ratio_max"] = float("inf")
+    out = figures.sensitivity_figure(mrac, "mrac", ["plant.C_la"], tmp_path / "s.png", "t")
+    assert out is not None and out.stat().st_size > 0

@@ -182,6 +182,10 @@ def ecdf_figure(rows: pd.DataFrame, laws: Sequence[str], out: Path, title: str) 
     return save(fig, out)
 
 
+#: Largest bound ratio the sensitivity panels draw (a log axis up to 1e275 ticks past the largest double).
+SENSITIVITY_CAP = 1e100
+
+
 def sensitivity_figure(rows: pd.DataFrame, law: str, parameters: Sequence[str], out: Path, title: str) -> Path | None:
     """max e^T M e / bound against each sampled parameter for one law, with Spearman's rank correlation."""
     runs = rows[(rows["law"] == law) & (rows["sample_id"] != NOMINAL_ID)]
@@ -193,15 +197,20 @@ def sensitivity_figure(rows: pd.DataFrame, law: str, parameters: Sequence[str], 
     axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
     y = runs["bound_ratio_max"].to_numpy(float)
     kept = runs["completed"].to_numpy(bool) & (runs["bound_violated"] == False).to_numpy(bool)  # noqa: E712
+    # a diverged run's ratio can be inf or 1e275, past what a log axis can tick: such runs are counted instead
+    shown = np.isfinite(y) & (y <= SENSITIVITY_CAP)
+    hidden = int((~shown & ~np.isnan(y)).sum())
     for ax, name in zip(axes, parameters, strict=False):
         x = runs[name].to_numpy(float)
-        ax.scatter(x[kept], y[kept], s=12, color="C0", label="kept its bound")
-        ax.scatter(x[~kept], y[~kept], s=16, color="C3", marker="x", label="violated or stopped")
+        ax.scatter(x[kept & shown], y[kept & shown], s=12, color="C0", label="kept its bound")
+        ax.scatter(x[~kept & shown], y[~kept & shown], s=16, color="C3", marker="x", label="violated or stopped")
         ax.axhline(1.0, color="k", lw=1)
         rho, p = spearman(x, y)
         text = "Spearman rho n/a" if rho is None else f"Spearman rho = {rho:+.2f} (p = {p:.2g})"
+        if hidden:
+            text += f"; {hidden} above {SENSITIVITY_CAP:.0e} not shown"
         ax.set_title(f"{name}\n{text}", fontsize="small")
-        if np.nanmin(y) > 0:
+        if shown.any() and np.min(y[shown]) > 0:
             ax.set_yscale("log")
         ax.set_ylabel("max e^T M e / bound", fontsize="small")
         ax.xaxis.set_major_locator(MaxNLocator(nbins=4))  # I_y's 0.0725, 0.0750, ... ran together at 6 ticks
