@@ -152,7 +152,9 @@ def write_report(out: Path) -> tuple[Path, list[Path]]:
     laws = [law for law in spec.laws if (rows["law"] == law).any()]
     summaries = [summarize(rows, law, names) for law in laws]
     expected = len(spec.laws) * (spec.samples + (1 if spec.nominal else 0))
-    title = f"{spec.scenario} ({spec.preset}): {spec.samples} samples, {spec.sampler}, seed {spec.seed}"
+    done = int(rows.loc[rows["sample_id"] != NOMINAL_ID, "sample_id"].nunique())
+    count = f"{spec.samples} samples" if done >= spec.samples else f"{done} of {spec.samples} samples (incomplete)"
+    title = f"{spec.scenario} ({spec.preset}): {count}, {spec.sampler}, seed {spec.seed}"
     fig_dir = out / "figures"
     paths = [
         figures.envelope_figure(traj, laws, fig_dir / "envelopes.png", f"Path envelopes, {title}"),
