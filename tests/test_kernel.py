@@ -134,6 +134,8 @@ def test_the_engines_clocks_are_their_arithmetic_to_the_bit() -> None:
         assert ns.times[k] == (k * 10_000_000) / 1e9
         assert ns.times[k] + ns.step(k) == ns.times[k + 1]
     assert len({ns.step(k) for k in range(ns.n)}) > 1  # the steps differ by ulps: what a model is handed
+    # 2.01 s is 2009999999.9999998 ns as a double: the grid still ends on libcosim's 201st tick, not 1 ns short
+    assert TimeGrid(0.0, 2.01, 0.01, "nanoseconds").times[-1] == 2_010_000_000 / 1e9
     added = TimeGrid(0.0, 2.5, 0.01, "sum")
     t = 0.0
     for k in range(added.n):

@@ -5,7 +5,7 @@ which is shorter and ends exactly at the stop time. A stop time within 1e-9 (rel
 of steps is that whole number: t_k = t_0 + k h for every k, as a host adding nothing but k h would have it.
 
 Clocks (``clock``): ``float`` (default) is that arithmetic, every step exactly ``h``. ``nanoseconds`` is
-libcosim's (``cosim/time.hpp``): t_0 and h truncated to whole nanoseconds, t_k = (t_0 + k h) [ns] / 1e9
+libcosim's (``cosim/time.hpp``): t_0 and h in whole nanoseconds, t_k = (t_0 + k h) [ns] / 1e9
 rounded once, and the step handed to the units t_k+1 - t_k, so that t_k + h_k = t_k+1 holds exactly and h_k
 varies by a few ulps from step to step. ``sum`` is fmpy.ssp's and ecos's: t_k+1 = t_k + h added up in
 floating point (250 steps of 0.01 s end at 2.4999999999999907 s), every step h. A host on one of these clocks
@@ -66,10 +66,13 @@ class TimeGrid:
         self.h = float(h)
         self._steps: np.ndarray | None = None
         if clock == "nanoseconds":
-            start_ns, h_ns = int(start * 1e9), int(h * 1e9)  # duration_cast: toward zero
+            # whole nanoseconds, as cosim/interop/engines.py hands libcosim its step (round(h * 1e9))
+            start_ns, h_ns = round(start * 1e9), round(h * 1e9)
             if h_ns < 1:
                 raise SystemDescriptionError(f"step = {h!r} s is below one nanosecond, libcosim's clock tick")
-            ticks = [start_ns + k * h_ns for k in range(self.n)] + [int(stop * 1e9)]
+            whole = self.last_step == self.h  # then every step is h_ns, the last one too: 2.01 s ends on 2.01 s
+            end = start_ns + self.n * h_ns if whole else round(stop * 1e9)
+            ticks = [start_ns + k * h_ns for k in range(self.n)] + [end]
             self.times = np.array([t / 1_000_000_000 for t in ticks])  # int / int: rounded once
             self._steps = np.diff(self.times)
             self.last_step = float(self._steps[-1])
