@@ -66,6 +66,19 @@ def _tables(out: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     return rows, pd.read_parquet(out / TRAJECTORIES)
 
 
+def _loop_campaign(folder: Path, text: str, reverse: bool = False) -> CampaignStore:
+    """The campaign of spec ``text`` by a plain loop over its tasks (reversed with ``reverse``), written through
+    the store into ``folder / "out"``; returns the store."""
+    spec = load_spec(_spec_file(folder, text))
+    out = folder / "out"
+    store = CampaignStore(out, spec)
+    store.open(False, text)
+    tasks = build_tasks(spec)
+    for task in reversed(tasks) if reverse else tasks:
+        store.write(run_task(task))
+    return store
+
+
 def _assert_same_tables(out: Path, reference: tuple[pd.DataFrame, pd.DataFrame]) -> None:
     rows, traj = _tables(out)
     pd.testing.assert_frame_equal(rows, reference[0], check_exact=True)
@@ -75,15 +88,9 @@ def _assert_same_tables(out: Path, reference: tuple[pd.DataFrame, pd.DataFrame])
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The campaign by a plain loop, tasks in reverse order, written through the same store."""
-    folder = tmp_path_factory.mktemp("campaign-loop")
-    path = _spec_file(folder)
-    spec = load_spec(path)
-    store = CampaignStore(folder / "out", spec)
-    store.open(False, SPEC)
-    for task in reversed(build_tasks(spec)):
-        store.write(run_task(task))
+    store = _loop_campaign(tmp_path_factory.mktemp("campaign-loop"), SPEC, reverse=True)
     store.consolidate()
-    rows, traj = _tables(folder / "out")
+    rows, traj = _tables(store.out)
     assert len(rows) == N_TASKS and set(rows["stop_category"]) >= {"completed", "refused:plant"}
     return rows, traj
 
@@ -206,13 +213,7 @@ def test_real_scheduler_two_workers_one_killed_then_the_fmus(
 def test_samples_equal_to_the_nominal_give_the_nominal_metrics(tmp_path: Path) -> None:
     """No sampled parameter (the mass fixed at its nominal 2 kg): every sample is the nominal run, exactly."""
     text = SPEC.split("[parameters")[0].replace('"mrac", ', "") + '\n[sets]\n"plant.m" = 2.0\n'
-    path = _spec_file(tmp_path, text)
-    spec = load_spec(path)
-    store = CampaignStore(tmp_path / "out", spec)
-    store.open(False, text)
-    for task in build_tasks(spec):
-        store.write(run_task(task))
-    report, figures = write_report(tmp_path / "out")
+    report, figures = write_report(_loop_campaign(tmp_path, text).out)
     rows = pd.read_parquet(tmp_path / "out" / RESULTS)
     run = runner.prepare(scenario="state-tracking", law="mrac-pp", stop_time=0.5, sets={"plant.m": "2.0"})
     direct = runner.run_metrics(run, runner.simulate(run, Path("."), engine="inprocess"))
@@ -244,13 +245,7 @@ def test_the_report_of_a_campaign_with_a_seed_and_a_diverged_law(tmp_path: Path)
         'disturbances = { wind = "dryden" }\n\n[parameters."wind.seed"]\ndistribution = "seed"\n\n[parameters.',
         1,
     )
-    path = _spec_file(tmp_path, text)
-    spec = load_spec(path)
-    store = CampaignStore(tmp_path / "out", spec)
-    store.open(False, text)
-    for task in build_tasks(spec):
-        store.write(run_task(task))
-    report, paths = write_report(tmp_path / "out")
+    report, paths = write_report(_loop_campaign(tmp_path, text).out)
     body = report.read_text()
     assert "| law | plant.C_la | plant.m |" in body and "wind.seed" not in body.split("Which uncertainty")[1]
     assert "sensitivity_mrac.png" in {p.name for p in paths}
