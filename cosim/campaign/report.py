@@ -116,7 +116,7 @@ def render(spec: CampaignSpec, summaries: list[LawSummary], figure_paths: list[P
         lines += ["## Which uncertainty breaks the bound", ""]
         lines.append("Spearman's rank correlation of max e^T M e / bound with each sampled parameter (p-value).")
         lines.append("")
-        names = [p.name for p in spec.parameters if p.distribution.continuous]  # a seed has no rank to correlate
+        names = list(summaries[0].spearman) if summaries else []  # what summarize() ranked: no seed has a rank
         body = [
             [s.law, *(_f(r, 2) + ("" if pv is None else f" ({pv:.2g})") for r, pv in (s.spearman[n] for n in names))]
             for s in summaries
