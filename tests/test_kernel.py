@@ -331,3 +331,24 @@ def test_a_diverging_plant_step_names_the_variables_that_drove_it() -> None:
         name, value = item.split(" = ")
         number, unit = value.split(" ")
         assert abs(float(number)) > 1e6 and unit == "N" and name in ("T_upper", "T_lower")
+
+
+@pytest.mark.parametrize("engine", ["inprocess", "fmu"])
+def test_a_diverging_run_stops_with_its_reason_and_no_numpy_warnings(engine: str, fmu_dir: Path) -> None:
+    """Classical MRAC at 1 ms diverges at 3.708 s (docs/state-tracking.md): the plant's state goes non-finite and
+    the run stops on it, with the time and the column. Before that stop the controller's outputs met inf in a
+    matrix product, and numpy used to print "RuntimeWarning: invalid value encountered in matmul" from inside
+    the model on the host's stderr; the adapter now keeps numpy's arithmetic warnings of its own package quiet
+    (fmus.common.slave.quiet_arithmetic), on both engines, and leaves every other warning alone."""
+    import warnings
+
+    from cosim import runner
+
+    run = runner.prepare(scenario="state-tracking", law="mrac", stop_time=4.0, step=0.001)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        r = runner.simulate(run, fmu_dir, engine=engine)
+        warnings.warn("invalid value encountered in the host's own code", RuntimeWarning, stacklevel=1)
+    assert not r.completed and r.stop_reason == "non-finite value of plant.x at t = 3.708 s"
+    messages = [str(w.message) for w in seen]
+    assert messages == ["invalid value encountered in the host's own code"], messages

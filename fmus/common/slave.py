@@ -35,6 +35,8 @@ import copy
 import math
 import operator
 import pickle
+import re
+import warnings
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -55,6 +57,25 @@ _CAUSALITY = {
 }
 
 
+#: The start of numpy's floating-point warnings (overflow, invalid value, ...: numpy's ``np.errstate`` categories).
+_NUMPY_ARITHMETIC = r"(overflow|invalid value|divide by zero|underflow) encountered"
+
+
+def quiet_arithmetic(module: str = __name__) -> None:
+    """Ignore numpy's floating-point RuntimeWarnings raised in the modules of ``module``'s top-level package.
+
+    A diverging run makes numpy warn ("invalid value encountered in matmul") from deep in a model, on the host's
+    stderr, once per line of code: noise, since the run already stops cleanly and says when and why through
+    the FMI status and log (a refused step, a non-finite output). The filter is scoped to this FMU's own
+    package (this adapter's: ``ts_controller_<hash>`` in an FMU, ``fmus`` in process; not the FMU's entry
+    module ``ts_controller_<hash>_fmu``, which holds no maths) and to numpy's messages, so the host's
+    warnings and the models' other warnings are untouched; installed once per package (warnings dedups it),
+    it costs nothing per step, where ``np.errstate`` around every call would cost about 2 us.
+    """
+    package = re.escape(module.split(".")[0])
+    warnings.filterwarnings("ignore", _NUMPY_ARITHMETIC, RuntimeWarning, rf"{package}(\.|$)")
+
+
 def _as_tuple(picked: Any) -> tuple:
     """What an itemgetter returned, as a tuple (an itemgetter of one name returns the bare value)."""
     return picked if type(picked) is tuple else (picked,)
@@ -67,6 +88,7 @@ class PortSlave(Fmi2Slave):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
+        quiet_arithmetic()  # again per instance: a host may have reset the filters since (pytest does)
         self.values: dict[str, Value] = {p.name: p.start for p in self.PORTS}
         self._names: list[str] = []
         self._input_names = tuple(p.name for p in self.PORTS if p.causality == INPUT and p.kind == "Real")
