@@ -24,7 +24,7 @@ from ..core.errors import FmuError, SystemDescriptionError
 from ..core.kernel import Kernel
 from ..core.stepper import DISCARD, ERROR, FATAL, STATUS_NAMES, CallFailed, Stepper
 from ..core.system import System
-from ..core.variables import Interface, Variable
+from ..core.variables import KINDS, Interface, Variable
 
 _CAUSALITY = {INPUT: "input", OUTPUT: "output", PARAMETER: "parameter"}
 
@@ -94,14 +94,18 @@ class SlaveStepper(Stepper):
             self.failed = "error"
         return CallFailed(self.name, call, status, self.last_error() if message is None else message)
 
+    def _raised(self, call: str, exc: Exception) -> CallFailed:
+        """The shim's status for a Python exception in a call: fmi2Fatal, with the exception in the log."""
+        self._drain()
+        self.log.append(("fatal", f"{type(exc).__name__}: {exc}"))
+        return self._refuse(call, FATAL)
+
     def _call(self, call: str, method: str, *args: object) -> Any:
         """``slave.method(*args)`` with the shim's status: error if the model logged one, fatal if it raised."""
         try:
             result = getattr(self.slave, method)(*args)
         except Exception as exc:  # noqa: BLE001 - pythonfmu turns any exception into fmi2Fatal
-            self._drain()
-            self.log.append(("fatal", f"{type(exc).__name__}: {exc}"))
-            raise self._refuse(call, FATAL) from None
+            raise self._raised(call, exc) from None
         if self.slave.log_queue and self._drain() >= ERROR:
             raise self._refuse(call, ERROR)
         return result
@@ -116,6 +120,14 @@ class SlaveStepper(Stepper):
         except Exception as exc:  # noqa: BLE001
             self.failed = "fatal"
             raise FmuError(f"{self.describe()} instantiation failed: {type(exc).__name__}: {exc}") from None
+        slave = self.slave
+        # The calls of a step, bound once (as _call makes them): (FMI name, the slave's method, vrs, buffer).
+        self._reads = [
+            (f"fmi2Get{k}", getattr(slave, f"get_{k.lower()}"), self._out_vr[k], k) for k in KINDS if self._out_vr[k]
+        ]
+        self._writes = [
+            (f"fmi2Set{k}", getattr(slave, f"set_{k.lower()}"), vrs, k) for k, vrs in self._in_vr.items() if vrs
+        ]
 
     def set_value(self, var: Variable, value: float | int | bool | str) -> None:
         try:
@@ -134,24 +146,37 @@ class SlaveStepper(Stepper):
         self.initialized = True
 
     def do_step(self, t: float, h: float) -> bool:
-        if not self._call("fmi2DoStep", "do_step", t, h):
+        slave = self.slave
+        try:
+            done = slave.do_step(t, h)
+        except Exception as exc:  # noqa: BLE001 - as _call, inlined: the per-step calls are the hot path
+            raise self._raised("fmi2DoStep", exc) from None
+        if slave.log_queue and self._drain() >= ERROR:
+            raise self._refuse("fmi2DoStep", ERROR)
+        if not done:
             raise self._refuse("fmi2DoStep", DISCARD)  # pythonfmu offers no fmi2Terminated: a refusal
         return True
 
     def read_outputs(self) -> None:
-        if self._real_vr:
-            self.out["Real"][:] = self._call("fmi2GetReal", "get_real", self._real_vr)
-        for kind in ("Integer", "Boolean", "String"):
-            if self._out_vr[kind]:
-                self.out[kind][:] = self._call(f"fmi2Get{kind}", f"get_{kind.lower()}", self._out_vr[kind])
+        slave, out = self.slave, self.out
+        for call, get, vrs, kind in self._reads:
+            try:
+                out[kind][:] = get(vrs)
+            except Exception as exc:  # noqa: BLE001 - as _call
+                raise self._raised(call, exc) from None
+            if slave.log_queue and self._drain() >= ERROR:
+                raise self._refuse(call, ERROR)
 
     def write_inputs(self) -> None:
-        for kind, vrs in self._in_vr.items():
-            if vrs:
-                values = self.inp[kind]
-                self._call(
-                    f"fmi2Set{kind}", f"set_{kind.lower()}", vrs, values.tolist() if kind == "Real" else list(values)
-                )
+        slave, inp = self.slave, self.inp
+        for call, set_, vrs, kind in self._writes:
+            values = inp[kind]
+            try:
+                set_(vrs, values.tolist() if kind == "Real" else list(values))
+            except Exception as exc:  # noqa: BLE001 - as _call
+                raise self._raised(call, exc) from None
+            if slave.log_queue and self._drain() >= ERROR:
+                raise self._refuse(call, ERROR)
 
     def close(self) -> None:
         if self.slave is None:
