@@ -76,9 +76,15 @@ def quiet_arithmetic(module: str = __name__) -> None:
     warnings.filterwarnings("ignore", _NUMPY_ARITHMETIC, RuntimeWarning, rf"{package}(\.|$)")
 
 
-def _as_tuple(picked: Any) -> tuple:
-    """What an itemgetter returned, as a tuple (an itemgetter of one name returns the bare value)."""
-    return picked if type(picked) is tuple else (picked,)
+def _values_of(names: tuple[str, ...]) -> Callable[[dict[str, Value]], tuple] | None:
+    """A function of the port values returning those of ``names`` as a tuple (None for no names): an
+    itemgetter, which returns the bare value for one name, made to return a tuple always."""
+    if not names:
+        return None
+    if len(names) == 1:
+        name = names[0]
+        return lambda values: (values[name],)
+    return operator.itemgetter(*names)
 
 
 class PortSlave(Fmi2Slave):
@@ -94,7 +100,7 @@ class PortSlave(Fmi2Slave):
         self._input_names = tuple(p.name for p in self.PORTS if p.causality == INPUT and p.kind == "Real")
         self._is_input = {p.name: p.causality == INPUT for p in self.PORTS}
         self._is_parameter = {p.name: p.causality == PARAMETER for p in self.PORTS}
-        self._input_values = operator.itemgetter(*self._input_names) if self._input_names else None
+        self._input_values = _values_of(self._input_names)
         self._readers: dict[tuple[int, ...], Callable[[dict[str, Value]], list]] = {}  # vrs -> reader of a batch
         self._writers: dict[tuple[int, ...], tuple[str, ...] | None] = {}  # vrs -> names, if all are Real inputs
         self._is_real_input = {p.name: p.causality == INPUT and p.kind == "Real" for p in self.PORTS}
@@ -207,10 +213,12 @@ class PortSlave(Fmi2Slave):
         return True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        if not self._ensure_ready():
+        if not (self._ready or self._ensure_ready()):
             return False
         inputs = self._input_values
-        if inputs is not None and not all(map(math.isfinite, _as_tuple(inputs(self.values)))):
+        # One sum to see that every input is finite (a NaN or an infinity makes it non-finite); only then, or
+        # when finite inputs overflow the sum, the inputs one by one.
+        if inputs is not None and not math.isfinite(sum(inputs(self.values))):
             for name in self._input_names:
                 v = self.values[name]
                 if not math.isfinite(v):  # type: ignore[arg-type]
@@ -248,7 +256,7 @@ class PortSlave(Fmi2Slave):
         return f" (at t_k: {named})"
 
     def _refresh(self) -> None:
-        if self._ensure_ready():
+        if self._ready or self._ensure_ready():
             try:
                 self.evaluate()
             except (ArithmeticError, ValueError) as exc:  # inputs the model cannot evaluate (overflow...)
@@ -324,7 +332,7 @@ class PortSlave(Fmi2Slave):
             batch = tuple(self._names[vr] for vr in key) if all(0 <= vr < len(self._names) for vr in key) else None
             names = self._writers[key] = batch if batch and all(self._is_real_input[n] for n in batch) else None
         if names is not None and len(values) == len(names):  # what _set does for inputs, in one update
-            self.values.update(zip(names, map(float, values), strict=True))
+            self.values.update(zip(names, map(float, values), strict=False))  # lengths equal: checked above
             self._dirty = True
             return
         self._set(vrs, values, float)  # type: ignore[arg-type]
