@@ -81,6 +81,16 @@ def test_bench_cli_writes_the_json(fmu_dir: Path, tmp_path: Path, capsys: pytest
         assert r["do_step"] > 0.0 and r["get_real"] > 0.0
     cost = fmi["per_step_us"]["pythonfmu"]
     assert fmi["master_overhead_over_pythonfmu"] == pytest.approx(fmi["master_overhead_us_per_step"] / cost)
+    for case in ("bare", "floor", "inprocess", "master-gs"):  # our engines time their loop too; the peers do not
+        c = va[case]
+        assert len(c["loop_s"]) == 1 and 0.0 < c["loop_s"][0] < c["wall_s"][0]
+        assert c["loop_us_per_step"] == pytest.approx(c["loop_s"][0] / (0.05 / h) * 1e6)
+        assert c["setup_s"] == pytest.approx(c["wall_s"][0] - c["loop_s"][0])
+    assert "loop_s" not in va["libcosim"] and va["libcosim"]["loop_us_per_step"] is None
+    loop = va["master-gs"]["loop_us_per_step"] - va["floor"]["loop_us_per_step"]
+    assert fmi["master_loop_overhead_us_per_step"] == pytest.approx(loop)
+    transport = va["master-gs"]["loop_us_per_step"] - va["inprocess"]["loop_us_per_step"]
+    assert fmi["transport_loop_over_pythonfmu"] == pytest.approx(transport / cost)
     out = capsys.readouterr().out
     assert "master/floor" in out and "FMI floor" in out
 

@@ -21,11 +21,14 @@ class Outcome:
     completed: bool
     t_end: float
     reason: str
+    #: The stepping loop's own wall time, where the engine measures it (our kernel: after initialization,
+    #: before the results are assembled); None for the peers, which are timed end to end only.
+    loop_s: float | None = None
 
 
 def outcome(res: Results, start: float = 0.0) -> Outcome:
     t_end = float(res.time[-1]) if len(res.time) else start
-    return Outcome(res.completed, t_end, res.stop_reason)
+    return Outcome(res.completed, t_end, res.stop_reason, res.wall_time_s)
 
 
 def libcosim(path: Path, stop: float, h: float) -> Outcome:

@@ -97,6 +97,8 @@ def time_cases(runners: dict[str, Callable], runs: int, log: Callable[[str], Non
                 res = Outcome(False, 0.0, f"{type(exc).__name__}: {exc}")
             wall = time.perf_counter() - t0
             out[name]["wall_s"].append(wall)
+            if res.loop_s is not None:
+                out[name].setdefault("loop_s", []).append(res.loop_s)
             out[name].update(completed=res.completed, t_end=res.t_end, reason=res.reason)
             log(f"  round {r + 1}/{runs} {name:<14} {wall:8.3f} s  {res.reason[:90]}")
     return out
@@ -109,6 +111,11 @@ def summarize(cases: dict[str, dict], stop: float, step: float | None = None) ->
         c.update(median_s=statistics.median(w), min_s=min(w), max_s=max(w))
         c["sim_s_per_wall_s"] = c["t_end"] / c["median_s"] if c["median_s"] > 0 else None
         c["us_per_step"] = c["median_s"] / (stop / step) * 1e6 if c["completed"] and step else None
+        loop = c.get("loop_s")  # the stepping loop alone (our engines): per step, and the rest of the run
+        c["loop_us_per_step"] = (
+            statistics.median(loop) / (stop / step) * 1e6 if loop and c["completed"] and step else None
+        )
+        c["setup_s"] = statistics.median([w - s for w, s in zip(c["wall_s"], loop, strict=True)]) if loop else None
     peers = [p for p in PEERS if p in cases and cases[p]["completed"]]
     fastest = min(peers, key=lambda p: cases[p]["median_s"]) if peers else None
     floor = cases["floor"]["median_s"] if "floor" in cases else None
@@ -125,13 +132,14 @@ def table(title: str, block: dict) -> str:
         return "-" if v is None else format(v, fmt)
 
     head = f"{'case':<14} {'completed':<22} {'median s':>9} {'min s':>8} {'max s':>8} {'sim s/s':>8} {'us/step':>8} "
-    lines = [title, head + f"{'/floor':>7} {'/fastest peer':>14}"]
+    lines = [title, head + f"{'/floor':>7} {'/fastest peer':>14} {'loop us/step':>13} {'setup s':>8}"]
     for name, c in block["cases"].items():
         done = "yes" if c["completed"] else f"no, at {c['t_end']:g} s"
         lines.append(
             f"{name:<14} {done:<22} {c['median_s']:>9.3f} {c['min_s']:>8.3f} {c['max_s']:>8.3f} "
             f"{f(c['sim_s_per_wall_s'], '.2f'):>8} {f(c.get('us_per_step'), '.1f'):>8} {f(c['over_floor'], '.3f'):>7} "
-            f"{f(c['over_fastest_peer'], '.3f'):>14}"
+            f"{f(c['over_fastest_peer'], '.3f'):>14} {f(c.get('loop_us_per_step'), '.1f'):>13} "
+            f"{f(c.get('setup_s'), '.3f'):>8}"
         )
     lines.append(f"fastest completed peer: {block['fastest_peer']}")
     for name, c in block["cases"].items():
@@ -272,15 +280,36 @@ def benchmark(
 
 
 def fmi_overhead(floor: dict, cases: dict) -> dict:
-    """:func:`~cosim.bench.fmi_cost.fmi_floor` with the master's FMI overhead per step (master-gs minus floor,
-    microseconds, end to end) and its ratio to what the same calls cost pythonfmu (target :data:`FMI_TARGET`)."""
-    gs, fl = cases["master-gs"].get("us_per_step"), cases["floor"].get("us_per_step")
-    overhead = gs - fl if gs is not None and fl is not None else None
+    """:func:`~cosim.bench.fmi_cost.fmi_floor` with the master's FMI overhead per step and its ratio to what the same
+    calls cost pythonfmu (target :data:`FMI_TARGET`).
+
+    Three differences of medians, microseconds per step: ``master_overhead_us_per_step``, master-gs minus floor end
+    to end (load, extraction, instantiation and the results included, spread over the steps);
+    ``master_loop_overhead_us_per_step``, the same for the stepping loops alone (adapters and transport: what
+    every step pays); ``transport_loop_us_per_step``, master-gs minus inprocess in the loop (the issue's "through
+    the FMUs against in-process": the same slave classes, with and without FMI between them).
+    """
     cost = floor["per_step_us"]["pythonfmu"]
+
+    def diff(a: str, b: str, key: str) -> float | None:
+        x, y = cases.get(a, {}).get(key), cases.get(b, {}).get(key)
+        return x - y if x is not None and y is not None else None
+
+    overhead = diff("master-gs", "floor", "us_per_step")
+    loop = diff("master-gs", "floor", "loop_us_per_step")
+    transport = diff("master-gs", "inprocess", "loop_us_per_step")
+
+    def ratio(v: float | None) -> float | None:
+        return v / cost if v is not None and cost > 0 else None
+
     return {
         **floor,
         "master_overhead_us_per_step": overhead,
-        "master_overhead_over_pythonfmu": overhead / cost if overhead is not None and cost > 0 else None,
+        "master_overhead_over_pythonfmu": ratio(overhead),
+        "master_loop_overhead_us_per_step": loop,
+        "master_loop_overhead_over_pythonfmu": ratio(loop),
+        "transport_loop_us_per_step": transport,
+        "transport_loop_over_pythonfmu": ratio(transport),
         "target": FMI_TARGET,
     }
 
@@ -299,12 +328,17 @@ def fmi_table(doc: dict) -> str:
             f"{name:<11} {c['fmu']:<16} {len(c['inputs']):>3} {len(c['outputs']):>4} {c['calls']:>5} "
             f"{r['set_real']:>8.2f} {r['do_step']:>8.2f} {r['get_real']:>8.2f}"
         )
-    over = doc["master_overhead_us_per_step"]
-    lines.append(
-        f"one step's calls on pythonfmu: {doc['per_step_us']['pythonfmu']:.1f} us; the master's FMI overhead "
-        f"(master-gs - floor): {'-' if over is None else f'{over:.1f}'} us per step = "
-        f"{_fmt(doc['master_overhead_over_pythonfmu'])} x (target <= {doc['target']:g} x)"
-    )
+    lines.append(f"one step's calls on pythonfmu: {doc['per_step_us']['pythonfmu']:.1f} us; the master's FMI overhead:")
+    for what, key in (
+        ("master-gs - floor, end to end", "master_overhead"),
+        ("master-gs - floor, stepping loops", "master_loop_overhead"),
+        ("master-gs - inprocess, stepping loops (transport)", "transport_loop"),
+    ):
+        v = doc.get(f"{key}_us_per_step")
+        lines.append(
+            f"  {what:<50} {'-' if v is None else f'{v:.1f}':>7} us per step = "
+            f"{_fmt(doc.get(f'{key}_over_pythonfmu'))} x (target <= {doc['target']:g} x)"
+        )
     return "\n".join(lines)
 
 
