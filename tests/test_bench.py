@@ -66,6 +66,7 @@ def test_bench_cli_writes_the_json(fmu_dir: Path, tmp_path: Path, capsys: pytest
     assert main(["--fmus", str(fmu_dir), "--json", str(out), "--runs", "1", "--stop-time", "0.05", "--no-scaling"]) == 0
     doc = json.loads(out.read_text())
     assert {"master_over_floor", "master_over_fastest_peer"} <= set(doc)
+    assert doc["isolated"]  # every run timed in a child process of its own (cosim.bench.isolate)
     va = doc["loops"]["V.A"]["cases"]
     assert set(va) == {"bare", "floor", "inprocess", "master-gs", "master-jacobi", "fmpy.ssp", "libcosim", "ecos"}
     h = doc["loops"]["V.A"]["step"]

@@ -24,6 +24,8 @@ class Outcome:
     #: The stepping loop's own wall time, where the engine measures it (our kernel: after initialization,
     #: before the results are assembled); None for the peers, which are timed end to end only.
     loop_s: float | None = None
+    #: The run's wall time end to end when measured elsewhere (a child process: :mod:`cosim.bench.isolate`).
+    wall_s: float | None = None
 
 
 def outcome(res: Results, start: float = 0.0) -> Outcome:

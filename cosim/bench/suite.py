@@ -1,7 +1,9 @@
 """The benchmark: our master against the floor (the models alone) and against three other engines.
 
-One process runs every case in turn, ``runs`` rounds, interleaved (round r starts at case r mod N), so that
-the noise of a shared machine hits every case alike; the figures are the ratios of medians of one run.
+Every case runs in turn, ``runs`` rounds, interleaved (round r starts at case r mod N), so that the noise of a
+shared machine hits every case alike; the figures are the ratios of medians of one run. Each run has a fresh
+child process of its own (:mod:`cosim.bench.isolate`; ``--same-process`` for all in this one): in one process
+the peers' runs slowed the master's later ones.
 
 Cases, on the same FMUs (built from this work tree unless ``fmus`` is given), the same step and horizon:
 
@@ -43,6 +45,7 @@ from ..loop.inprocess import InProcessMaster
 from . import peers
 from .floor import run_bare, run_floor
 from .fmi_cost import fmi_floor
+from .isolate import LOOPS, isolated_runners, loop_run
 from .peers import Outcome, outcome
 
 PEERS = ("fmpy.ssp", "libcosim", "ecos")
@@ -95,7 +98,7 @@ def time_cases(runners: dict[str, Callable], runs: int, log: Callable[[str], Non
                 res = runners[name]()
             except Exception as exc:  # noqa: BLE001 - an engine that cannot run is reported, not hidden
                 res = Outcome(False, 0.0, f"{type(exc).__name__}: {exc}")
-            wall = time.perf_counter() - t0
+            wall = time.perf_counter() - t0 if res.wall_s is None else res.wall_s  # a child's own clock
             out[name]["wall_s"].append(wall)
             if res.loop_s is not None:
                 out[name].setdefault("loop_s", []).append(res.loop_s)
@@ -220,6 +223,7 @@ def benchmark(
     log: Callable[[str], None] = print,
     with_fmi_floor: bool = True,
     fmi_calls: int = 2000,
+    isolated: bool = True,
 ) -> tuple[dict, str]:
     """Run the whole benchmark; return the JSON document and the printed tables."""
     from fmus.packaging import build_all
@@ -230,18 +234,16 @@ def benchmark(
             fmu_dir = tmp / "fmus"
             log(f"building the FMUs of this work tree into {fmu_dir}")
             build_all(fmu_dir)
-        loops = {
-            "V.A": runner.prepare(scenario="state-tracking", law="mrac-pp", stop_time=stop_time),
-            "PD": runner.prepare(
-                system="closed-loop", controller="PDController", step=0.005, stop_time=stop_time or 50.0
-            ),
-        }
-        doc: dict = {"runs": runs, "what": WHAT, "loops": {}}
+        loops = {key: loop_run(key, stop_time) for key in LOOPS}
+        doc: dict = {"runs": runs, "what": WHAT, "loops": {}, "isolated": isolated}
         texts = []
         for key, run in loops.items():
             ssp = export_ssp(run.system, fmu_dir, tmp / f"{key}.ssp", run.stop_time, run.step)
             log(f"{key}: {run.label}, {run.stop_time:g} s, h = {run.step:g} s, {runs} interleaved runs per case")
-            runners = case_runners(run.system, Path(fmu_dir), ssp, run.stop_time, run.step, tmp)
+            if isolated:  # each run in a fresh child process (cosim.bench.isolate)
+                runners = isolated_runners(key, CASES, run.stop_time, Path(fmu_dir), ssp, tmp)
+            else:
+                runners = case_runners(run.system, Path(fmu_dir), ssp, run.stop_time, run.step, tmp)
             block = summarize(time_cases(runners, runs, log), run.stop_time, run.step)
             fm = block["cases"].get("fmpy.ssp")
             if fm is not None and not fm["completed"]:  # say why, with the FMU's own message (untimed)
@@ -368,6 +370,9 @@ def add_arguments(p) -> None:  # noqa: ANN001 - an argparse parser
     p.add_argument("--no-scaling", action="store_true", help="skip the 10/50/200 s scaling and RSS runs")
     p.add_argument("--no-fmi-floor", action="store_true", help="skip the FMI floor (empty pythonfmu FMUs, per call)")
     p.add_argument("--fmi-calls", type=int, default=2000, help="calls per timed batch of the FMI floor (default: 2000)")
+    p.add_argument(
+        "--same-process", action="store_true", help="time every run in this process (default: each in a fresh child)"
+    )
 
 
 def run_cli(args, command: str) -> int:  # noqa: ANN001 - argparse namespace
@@ -382,6 +387,7 @@ def run_cli(args, command: str) -> int:  # noqa: ANN001 - argparse namespace
         lambda s: print(s, file=sys.stderr),
         not getattr(args, "no_fmi_floor", False),  # tailsitter bench (cosim/cli) has no such options yet
         getattr(args, "fmi_calls", 2000),
+        not getattr(args, "same_process", False),
     )
     doc["command"] = command.strip()
     Path(args.json).write_text(json.dumps(doc, indent=2) + "\n")
