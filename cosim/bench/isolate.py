@@ -1,13 +1,14 @@
 """One timed run per child process, so that every case of the benchmark starts from the same process state.
 
 In one process the cases leave traces in each other: libcosim and ecos load their own copies of the FMUs'
-binaries, pythonfmu adds each instance's resources to ``sys.path`` and keeps them. Measured here (2026-12-16, two
-trials of 3 runs each way, 5 s of V.A at 5 ms): after one libcosim run in the same process the master's step
-took 251 and 156 us longer than before it, the in-process engine's -24 and +98 us. A user runs one engine per process, so the benchmark does too: :func:`isolated_runners` gives,
-per case, a callable that starts ``python -m cosim.bench.isolate`` for that case, which rebuilds the loop,
-times the one run as :func:`cosim.bench.suite.time_cases` would (``gc.collect()``, then the run end to end:
-load, instantiate, initialize, step, record, free) and prints its :class:`~cosim.bench.peers.Outcome` as JSON,
-with the wall time measured inside the child (the interpreter's start and the imports are not in it).
+binaries, pythonfmu adds each instance's resources to ``sys.path`` and keeps them. Measured here (2026-12-16,
+two trials of 3 runs each way, 5 s of V.A at 5 ms): after one libcosim run in the same process the master's
+step took 251 and 156 us longer than before it, the in-process engine's -24 and +98 us. A user runs one engine
+per process, so the benchmark does too: :func:`isolated_runners` gives, per case, a callable that starts
+``python -m cosim.bench.isolate`` for that case, which rebuilds the loop, times the one run as
+:func:`cosim.bench.suite.time_cases` would (``gc.collect()``, then the run end to end: load, instantiate,
+initialize, step, record, free) and prints its :class:`~cosim.bench.peers.Outcome` as JSON, with the wall time
+measured inside the child (the interpreter's start and the imports are not in it).
 """
 
 from __future__ import annotations
