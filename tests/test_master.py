@@ -188,3 +188,21 @@ def test_stop_on_ground_stops_after_take_off_once_below_z_0(fmu_dir: Path) -> No
     assert r["plant.z"][-1] > 0.0 and np.all(r["plant.z"][:-1] <= 0.0)
     free = simulate(system, fmu_dir, 10.0, 0.01)
     assert free.completed and free["plant.z"][-1] > 1.0  # without the rule it falls through z = 0
+
+
+def test_runs_through_the_fmus_leave_the_hosts_sys_path_as_they_found_it(fmu_dir: Path) -> None:
+    """pythonfmu puts each instance's resources folder first on sys.path and never takes it off: three V.A runs
+    of 0.1 s used to leave 12 entries (4 FMUs x 3 runs), folders deleted with their runs, at the front of the
+    path every later import searches. The master takes each freed instance's entry off (cosim.core.fmi); the
+    runs still fly the same trajectory to the bit (the second and third reuse the modules the first imported)."""
+    import sys
+
+    from cosim import runner
+
+    run = runner.prepare(scenario="state-tracking", law="mrac-pp", stop_time=0.1)
+    before = list(sys.path)
+    first = simulate(run.system, fmu_dir, 0.1, run.step)
+    for _ in range(2):
+        again = simulate(run.system, fmu_dir, 0.1, run.step)
+        assert sys.path == before
+        assert again.completed and all(np.array_equal(again[c], first[c]) for c in first.columns)

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import ctypes
 import itertools
+import os
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -329,7 +331,23 @@ class FmiStepper(Stepper):
         if self.failed != "fatal":
             self.fn["fmi2FreeInstance"](self._component)
             fmu.freeLibrary()
+            _forget_resources_path(Path(self._unzip) / "resources")
         forget_callbacks(self._callbacks)
+
+
+def _forget_resources_path(resources: Path) -> None:
+    """Take a freed instance's resources folder off ``sys.path``, where pythonfmu put it.
+
+    A pythonfmu FMU inserts its resources folder first on ``sys.path`` at every instantiation, to import its
+    model, and never removes it: every master run added one entry per FMU, at the front of the path that every
+    later import in the process searches, for folders deleted with the run. The folder is this master's own
+    extraction, so an entry equal to it is pythonfmu's; one goes per freed instance.
+    """
+    target = os.path.normpath(resources)
+    for i, entry in enumerate(sys.path):
+        if isinstance(entry, str) and os.path.normpath(entry) == target:
+            del sys.path[i]
+            return
 
 
 def _vr_array(variables: tuple[Variable, ...]) -> ctypes.Array:
