@@ -31,9 +31,11 @@ def test_the_count_between_the_marks_is_the_marked_work(tmp_path: Path) -> None:
     """Twice the iterations, twice the instructions (the loop's fixed cost is a few hundred instructions
     against 2 000 per iteration); the same run counted twice, the same count: what lets the bench compare
     engines on a noisy machine."""
-    one = instructions._count(WORK, ["2000"], tmp_path / "a.cg")
-    again = instructions._count(WORK, ["2000"], tmp_path / "b.cg")
-    two = instructions._count(WORK, ["4000"], tmp_path / "c.cg")
+    from concurrent.futures import ThreadPoolExecutor
+
+    runs = (("2000", "a"), ("2000", "b"), ("4000", "c"))
+    with ThreadPoolExecutor(len(runs)) as pool:  # three children under callgrind side by side
+        one, again, two = pool.map(lambda r: instructions._count(WORK, [r[0]], tmp_path / f"{r[1]}.cg"), runs)
     assert one > 2000 * 1000  # sum(range(100)) is well over a thousand instructions
     assert abs(again - one) <= 1e-3 * one
     assert two / one == pytest.approx(2.0, rel=0.01)
