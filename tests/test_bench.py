@@ -63,10 +63,11 @@ def test_summary_ratios_and_table() -> None:
 
 def test_bench_cli_writes_the_json(fmu_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "bench.json"
-    assert main(["--fmus", str(fmu_dir), "--json", str(out), "--runs", "1", "--stop-time", "0.05", "--no-scaling"]) == 0
+    args = ["--fmus", str(fmu_dir), "--json", str(out), "--runs", "1", "--stop-time", "0.05", "--no-scaling"]
+    assert main([*args, "--same-process"]) == 0  # the default, a child per run, is tested below on two cases
     doc = json.loads(out.read_text())
     assert {"master_over_floor", "master_over_fastest_peer"} <= set(doc)
-    assert doc["isolated"]  # every run timed in a child process of its own (cosim.bench.isolate)
+    assert not doc["isolated"]
     va = doc["loops"]["V.A"]["cases"]
     assert set(va) == {"bare", "floor", "inprocess", "master-gs", "master-jacobi", "fmpy.ssp", "libcosim", "ecos"}
     h = doc["loops"]["V.A"]["step"]
@@ -159,3 +160,20 @@ def test_the_bare_loop_and_the_in_process_engine_fly_the_floor_to_the_bit(contro
     for name in floor.columns:
         np.testing.assert_array_equal(bare[name], floor[name], err_msg=name)
         np.testing.assert_array_equal(inproc[name], floor[name], err_msg=name)
+
+
+def test_isolated_runs_are_timed_in_their_own_process(fmu_dir: Path, tmp_path: Path) -> None:
+    """The bench's default: each run in a fresh child (cosim.bench.isolate), timed there, end to end and its loop;
+    the child's outcome is the run's (the floor and the master fly 0.05 s of V.A; a broken SSP is reported)."""
+    from cosim.bench.isolate import isolated_runners
+    from cosim.bench.suite import summarize, time_cases
+
+    runners = isolated_runners("V.A", ("floor", "master-gs", "libcosim"), 0.05, fmu_dir, tmp_path / "no.ssp", tmp_path)
+    cases = time_cases(runners, 1, log=lambda s: None)
+    for case in ("floor", "master-gs"):
+        c = cases[case]
+        assert c["completed"] and c["t_end"] == pytest.approx(0.05)
+        assert 0.0 < c["loop_s"][0] < c["wall_s"][0] < 30.0  # the child's clock: the run, not the interpreter's start
+    assert not cases["libcosim"]["completed"] and cases["libcosim"]["reason"]  # no SSP there: refused, not hidden
+    block = summarize(cases, 0.05, 0.005)
+    assert block["cases"]["master-gs"]["loop_us_per_step"] == pytest.approx(cases["master-gs"]["loop_s"][0] / 10 * 1e6)
