@@ -39,6 +39,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from cosim.bench import fmus_or_build  # noqa: E402
+
 #: The first counted step: steps before it (first calls, caches filled) are not counted.
 FIRST = 5
 #: Steps of the empty FMUs counted per FMU.
@@ -204,13 +206,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     with tempfile.TemporaryDirectory(prefix="instructions_") as tmp:
         work = Path(tmp)
-        fmu_dir = args.fmus
-        if fmu_dir is None:
-            from fmus.packaging import build_all
-
-            fmu_dir = work / "fmus"
-            build_all(fmu_dir)
-        fmu_dir = fmu_dir.resolve()
+        fmu_dir = fmus_or_build(args.fmus, work).resolve()
         cases = tuple(c for c in args.cases.split(",") if c)
         unknown = sorted(set(cases) - set(LOOP_CASES))
         if unknown:

@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cosim import runner  # noqa: E402
+from cosim.bench import fmus_or_build  # noqa: E402
 from cosim.bench.fmi_cost import fmi_floor  # noqa: E402
 
 KINDS = ("pythonfmu", "bare", "adapter")
@@ -35,12 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     run = runner.prepare(scenario="state-tracking", law="mrac-pp")
     with tempfile.TemporaryDirectory(prefix="pythonfmu_floor_") as tmp:
         work = Path(tmp)
-        fmu_dir = args.fmus
-        if fmu_dir is None:
-            from fmus.packaging import build_all
-
-            fmu_dir = work / "fmus"
-            build_all(fmu_dir)
+        fmu_dir = fmus_or_build(args.fmus, work)
         doc = fmi_floor(run.system, fmu_dir, work / "floor", KINDS, args.calls, args.repeats)
     print(
         f"us per call, median of {args.repeats} x {args.calls} calls "

@@ -6,25 +6,23 @@ two trials of 3 runs each way, 5 s of V.A at 5 ms): after one libcosim run in th
 step took 251 and 156 us longer than before it, the in-process engine's -24 and +98 us. A user runs one engine
 per process, so the benchmark does too: :func:`isolated_runners` gives, per case, a callable that starts
 ``python -m cosim.bench.isolate`` for that case, which rebuilds the loop, times the one run as
-:func:`cosim.bench.suite.time_cases` would (``gc.collect()``, then the run end to end: load, instantiate,
+:func:`cosim.bench.suite.time_cases` would (:func:`~cosim.bench.peers.timed`: end to end: load, instantiate,
 initialize, step, record, free) and prints its :class:`~cosim.bench.peers.Outcome` as JSON, with the wall time
 measured inside the child (the interpreter's start and the imports are not in it).
 """
 
 from __future__ import annotations
 
-import gc
 import json
 import os
 import subprocess
 import sys
-import time
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
 from .. import runner
-from .peers import Outcome
+from .peers import Outcome, timed
 
 #: The loops the benchmark times, by key: :func:`cosim.runner.prepare` arguments (stop time: the run's default).
 LOOPS: dict[str, dict] = {
@@ -49,14 +47,7 @@ def child_case(key: str, case: str, stop: float, fmu_dir: Path, ssp: Path, tmp: 
 
     run = loop_run(key, stop)
     runners = case_runners(run.system, fmu_dir, ssp, run.stop_time, run.step, tmp)
-    gc.collect()
-    t0 = time.perf_counter()
-    try:
-        res = runners[case]()
-    except Exception as exc:  # noqa: BLE001 - an engine that cannot run is reported, not hidden
-        res = Outcome(False, 0.0, f"{type(exc).__name__}: {exc}")
-    res.wall_s = time.perf_counter() - t0
-    return asdict(res)
+    return asdict(timed(runners[case]))
 
 
 def isolated_runners(

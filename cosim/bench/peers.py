@@ -7,6 +7,9 @@ time with every output finite.
 
 from __future__ import annotations
 
+import gc
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +29,22 @@ class Outcome:
     loop_s: float | None = None
     #: The run's wall time end to end when measured elsewhere (a child process: :mod:`cosim.bench.isolate`).
     wall_s: float | None = None
+
+
+def timed(run: Callable[[], Outcome]) -> Outcome:
+    """One timed run: ``gc.collect()``, then ``run()`` end to end; an engine that raises is reported, not hidden.
+
+    The wall time goes into the outcome's ``wall_s`` unless the run measured its own (a child process).
+    """
+    gc.collect()
+    t0 = time.perf_counter()
+    try:
+        res = run()
+    except Exception as exc:  # noqa: BLE001 - an engine that cannot run is reported, not hidden
+        res = Outcome(False, 0.0, f"{type(exc).__name__}: {exc}")
+    if res.wall_s is None:
+        res.wall_s = time.perf_counter() - t0
+    return res
 
 
 def outcome(res: Results, start: float = 0.0) -> Outcome:

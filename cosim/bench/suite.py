@@ -25,7 +25,6 @@ floor, per step), whose target is at most :data:`FMI_TARGET` times that.
 
 from __future__ import annotations
 
-import gc
 import json
 import os
 import statistics
@@ -42,11 +41,11 @@ from ..core.system import System
 from ..interop import engines
 from ..interop.ssp import export_ssp
 from ..loop.inprocess import InProcessMaster
-from . import peers
+from . import fmus_or_build, peers
 from .floor import run_bare, run_floor
 from .fmi_cost import fmi_floor
 from .isolate import LOOPS, isolated_runners, loop_run
-from .peers import Outcome, outcome
+from .peers import Outcome, outcome, timed
 
 PEERS = ("fmpy.ssp", "libcosim", "ecos")
 CASES = ("bare", "floor", "inprocess", "master-gs", "master-jacobi", *PEERS)
@@ -92,13 +91,8 @@ def time_cases(runners: dict[str, Callable], runs: int, log: Callable[[str], Non
     for r in range(runs):
         for i in range(len(names)):
             name = names[(r + i) % len(names)]
-            gc.collect()
-            t0 = time.perf_counter()
-            try:
-                res = runners[name]()
-            except Exception as exc:  # noqa: BLE001 - an engine that cannot run is reported, not hidden
-                res = Outcome(False, 0.0, f"{type(exc).__name__}: {exc}")
-            wall = time.perf_counter() - t0 if res.wall_s is None else res.wall_s  # a child's own clock
+            res = timed(runners[name])  # an isolated runner brings its child's own clock
+            wall = res.wall_s
             out[name]["wall_s"].append(wall)
             if res.loop_s is not None:
                 out[name].setdefault("loop_s", []).append(res.loop_s)
@@ -226,14 +220,9 @@ def benchmark(
     isolated: bool = True,
 ) -> tuple[dict, str]:
     """Run the whole benchmark; return the JSON document and the printed tables."""
-    from fmus.packaging import build_all
-
     with tempfile.TemporaryDirectory(prefix="tailsitter_bench_") as tmp_name:
         tmp = Path(tmp_name)
-        if fmu_dir is None:
-            fmu_dir = tmp / "fmus"
-            log(f"building the FMUs of this work tree into {fmu_dir}")
-            build_all(fmu_dir)
+        fmu_dir = fmus_or_build(fmu_dir, tmp, log)
         loops = {key: loop_run(key, stop_time) for key in LOOPS}
         doc: dict = {"runs": runs, "what": WHAT, "loops": {}, "isolated": isolated}
         texts = []
