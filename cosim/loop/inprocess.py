@@ -14,6 +14,7 @@ layer: build, adapter, master), faster: the engine of campaigns and investigatio
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -62,9 +63,7 @@ class SlaveStepper(Stepper):
         self.log: list[tuple[str, str]] = []
         self.slave: Any = None
         self.initialized = False
-        real = self.out_vars["Real"]
         self._out_vr = {k: [v.vr for v in vs] for k, vs in self.out_vars.items()}
-        self._real_vr = [v.vr for v in real]
 
     def bind(self, inputs: list[Variable]) -> None:  # type: ignore[override]
         super().bind(inputs)
@@ -94,21 +93,22 @@ class SlaveStepper(Stepper):
             self.failed = "error"
         return CallFailed(self.name, call, status, self.last_error() if message is None else message)
 
-    def _raised(self, call: str, exc: Exception) -> CallFailed:
-        """The shim's status for a Python exception in a call: fmi2Fatal, with the exception in the log."""
-        self._drain()
-        self.log.append(("fatal", f"{type(exc).__name__}: {exc}"))
-        return self._refuse(call, FATAL)
-
-    def _call(self, call: str, method: str, *args: object) -> Any:
-        """``slave.method(*args)`` with the shim's status: error if the model logged one, fatal if it raised."""
+    def _invoke(self, call: str, fn: Callable[..., Any], *args: object) -> Any:
+        """``fn(*args)``, a method of the slave, with the shim's status: error if the model logged one, fatal if it
+        raised."""
         try:
-            result = getattr(self.slave, method)(*args)
+            result = fn(*args)
         except Exception as exc:  # noqa: BLE001 - pythonfmu turns any exception into fmi2Fatal
-            raise self._raised(call, exc) from None
+            self._drain()
+            self.log.append(("fatal", f"{type(exc).__name__}: {exc}"))
+            raise self._refuse(call, FATAL) from None
         if self.slave.log_queue and self._drain() >= ERROR:
             raise self._refuse(call, ERROR)
         return result
+
+    def _call(self, call: str, method: str, *args: object) -> Any:
+        """:meth:`_invoke` of the slave's method by name (the calls outside the step)."""
+        return self._invoke(call, getattr(self.slave, method), *args)
 
     # -------------------------------------------------------------- lifecycle
     def instantiate(self) -> None:
@@ -121,7 +121,8 @@ class SlaveStepper(Stepper):
             self.failed = "fatal"
             raise FmuError(f"{self.describe()} instantiation failed: {type(exc).__name__}: {exc}") from None
         slave = self.slave
-        # The calls of a step, bound once (as _call makes them): (FMI name, the slave's method, vrs, buffer).
+        # The calls of a step, bound once (no lookup by name per call): (FMI name, the slave's method, vrs, kind).
+        self._do_step = slave.do_step
         self._reads = [
             (f"fmi2Get{k}", getattr(slave, f"get_{k.lower()}"), self._out_vr[k], k) for k in KINDS if self._out_vr[k]
         ]
@@ -146,37 +147,20 @@ class SlaveStepper(Stepper):
         self.initialized = True
 
     def do_step(self, t: float, h: float) -> bool:
-        slave = self.slave
-        try:
-            done = slave.do_step(t, h)
-        except Exception as exc:  # noqa: BLE001 - as _call, inlined: the per-step calls are the hot path
-            raise self._raised("fmi2DoStep", exc) from None
-        if slave.log_queue and self._drain() >= ERROR:
-            raise self._refuse("fmi2DoStep", ERROR)
-        if not done:
+        if not self._invoke("fmi2DoStep", self._do_step, t, h):
             raise self._refuse("fmi2DoStep", DISCARD)  # pythonfmu offers no fmi2Terminated: a refusal
         return True
 
     def read_outputs(self) -> None:
-        slave, out = self.slave, self.out
+        out = self.out
         for call, get, vrs, kind in self._reads:
-            try:
-                out[kind][:] = get(vrs)
-            except Exception as exc:  # noqa: BLE001 - as _call
-                raise self._raised(call, exc) from None
-            if slave.log_queue and self._drain() >= ERROR:
-                raise self._refuse(call, ERROR)
+            out[kind][:] = self._invoke(call, get, vrs)
 
     def write_inputs(self) -> None:
-        slave, inp = self.slave, self.inp
+        inp = self.inp
         for call, set_, vrs, kind in self._writes:
             values = inp[kind]
-            try:
-                set_(vrs, values.tolist() if kind == "Real" else list(values))
-            except Exception as exc:  # noqa: BLE001 - as _call
-                raise self._raised(call, exc) from None
-            if slave.log_queue and self._drain() >= ERROR:
-                raise self._refuse(call, ERROR)
+            self._invoke(call, set_, vrs, values.tolist() if kind == "Real" else list(values))
 
     def close(self) -> None:
         if self.slave is None:
