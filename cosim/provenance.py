@@ -1,0 +1,151 @@
+"""What made a result: the project's version and commit, the FMUs' build hashes, the package versions.
+
+Every results folder (``simulate``, ``compare``, ``campaign``) records :func:`record`, so that a number can be
+traced to the code and the numerical stack that computed it. :func:`code_digest` is the hash a campaign
+worker reports on first contact: two processes with the same digest run the same model and master code.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import platform
+import re
+import subprocess
+import sys
+import zipfile
+from collections.abc import Iterable, Mapping
+from importlib import metadata
+from pathlib import Path
+
+#: The project's checkout (or install) root: the folder that holds ``cosim/`` and ``fmus/``.
+ROOT = Path(__file__).resolve().parent.parent
+
+#: The packages whose versions can change a number, in the order they are reported.
+PACKAGES = ("numpy", "scipy", "fmpy", "pythonfmu", "cvxpy", "clarabel", "dask", "distributed", "pandas", "pyarrow")
+
+#: Files that make up the code: what :func:`code_digest` hashes under ``cosim/`` and ``fmus/``.
+CODE_SUFFIXES = (".py", ".json", ".csv", ".c", ".h")
+
+_BUILD = re.compile(r"\(tailsitter-mrac build ([0-9a-f]+)\)")
+
+
+def package_versions(names: Iterable[str] = PACKAGES) -> dict[str, str | None]:
+    """Installed version of each package (None where it is not installed), plus Python's."""
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for name in names:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def project_version() -> str:
+    """The installed project's version (``tailsitter-mrac``), or ``"unknown"`` when it is not installed."""
+    try:
+        return metadata.version("tailsitter-mrac")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def git_state(root: Path = ROOT) -> dict[str, object]:
+    """``{"commit": sha or None, "dirty": bool or None}`` of the checkout at ``root`` (None outside git)."""
+
+    def git(*args: str) -> str | None:
+        try:
+            out = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=10)
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return out.stdout if out.returncode == 0 else None
+
+    commit = git("rev-parse", "HEAD")
+    if commit is None:
+        return {"commit": None, "dirty": None}
+    status = git("status", "--porcelain", "--untracked-files=no")
+    return {"commit": commit.strip(), "dirty": None if status is None else bool(status.strip())}
+
+
+def _files(root: Path) -> list[tuple[str, Path]]:
+    files = []
+    for top in ("cosim", "fmus"):
+        for path in sorted((root / top).rglob("*")):
+            if path.is_file() and path.suffix in CODE_SUFFIXES and "__pycache__" not in path.parts:
+                files.append((path.relative_to(root).as_posix(), path))
+    return sorted(files)
+
+
+@functools.lru_cache(maxsize=4)
+def code_digest(root: Path = ROOT) -> str:
+    """SHA-256 (16 hex digits) of every code file under ``root``'s ``cosim/`` and ``fmus/`` (path and bytes)."""
+    h = hashlib.sha256()
+    for rel, path in _files(Path(root)):
+        h.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def source_hashes() -> dict[str, str]:
+    """Build hash of each catalogued FMU from the installed sources (what ``tailsitter build`` would write)."""
+    from fmus.packaging.catalog import CATALOG
+    from fmus.packaging.stage import sources_digest
+
+    return {spec.model_identifier: sources_digest(spec) for spec in CATALOG}
+
+
+def fmu_build_hash(path: Path | str) -> str | None:
+    """The build hash an FMU built by this project carries in its modelDescription, or None (another FMU's)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            head = z.read("modelDescription.xml")[:4096].decode("utf-8", "replace")
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return None
+    m = _BUILD.search(head)
+    return m.group(1) if m else None
+
+
+def stale_fmus(paths: Mapping[str, Path]) -> list[str]:
+    """One line per project FMU in ``paths`` (model identifier -> file) whose build hash differs from the sources."""
+    sources = source_hashes()
+    lines = []
+    for model, path in sorted(paths.items()):
+        if model not in sources or not Path(path).exists():
+            continue
+        built = fmu_build_hash(path)
+        if built != sources[model]:
+            lines.append(f"{path}: built from sources {built or 'unknown'}, the installed sources are {sources[model]}")
+    return lines
+
+
+def record(fmus: Mapping[str, Path] | None = None, *, stale_allowed: bool = False) -> dict[str, object]:
+    """The provenance of a result: project version, commit, code digest, package versions, FMU build hashes.
+
+    ``fmus`` maps a component or model name to the FMU file it ran (None for a run on the installed classes,
+    whose build hashes are those of :func:`source_hashes`). ``stale_allowed`` labels a run that was asked to
+    use FMUs whose build hash does not match the sources.
+    """
+    built = {name: fmu_build_hash(p) for name, p in (fmus or {}).items()}
+    return {
+        "project": "tailsitter-mrac",
+        "version": project_version(),
+        **git_state(),
+        "code_digest": code_digest(),
+        "fmu_build_hashes": built or source_hashes(),
+        "fmus_from": "files" if fmus else "installed sources",
+        "stale_fmus_allowed": bool(stale_allowed),
+        "packages": package_versions(),
+        "platform": f"{platform.system()}-{platform.machine()}",
+        "argv": list(sys.argv),
+    }
+
+
+__all__ = [
+    "PACKAGES",
+    "code_digest",
+    "fmu_build_hash",
+    "git_state",
+    "package_versions",
+    "project_version",
+    "record",
+    "source_hashes",
+    "stale_fmus",
+]
