@@ -116,6 +116,29 @@ def stale_fmus(paths: Mapping[str, Path]) -> list[str]:
     return lines
 
 
+def stale_components(files: Mapping[str, Path]) -> list[dict[str, str]]:
+    """The project FMUs among ``files`` (component -> FMU file) built from other sources than the installed ones.
+
+    One entry per such component: ``component``, ``fmu`` (the file), ``model``, ``built`` (the build hash its
+    modelDescription carries) and ``sources`` (the installed sources' hash). A file that does not exist, whose
+    name is not a catalogued model, or that carries no build hash (not this project's FMU) is not listed.
+    """
+    from fmus.packaging.catalog import CATALOG
+    from fmus.packaging.stage import sources_digest
+
+    specs = {s.model_identifier: s for s in CATALOG}
+    out = []
+    for component, path in files.items():
+        model = Path(path).name.removesuffix(".fmu")
+        if model not in specs or not Path(path).is_file():
+            continue
+        built = fmu_build_hash(path)
+        sources = sources_digest(specs[model])
+        if built is not None and built != sources:
+            out.append({"component": component, "fmu": str(path), "model": model, "built": built, "sources": sources})
+    return out
+
+
 def record(fmus: Mapping[str, Path] | None = None, *, stale_allowed: bool = False) -> dict[str, object]:
     """The provenance of a result: project version, commit, code digest, package versions, FMU build hashes.
 
@@ -138,6 +161,21 @@ def record(fmus: Mapping[str, Path] | None = None, *, stale_allowed: bool = Fals
     }
 
 
+def run_record(files: Mapping[str, Path], engine: str, *, stale_allowed: bool = False) -> dict[str, object]:
+    """:func:`record` of one run of a system on an engine, with each component's FMU file and the stale ones.
+
+    ``files`` maps each component to the FMU file its system names. With ``engine = "fmu"`` the build hashes
+    are those of these files (what runs); on the in-process engine they are the installed sources' (what
+    runs there: :mod:`cosim.loop.inprocess` refuses a named file that is not their build). ``stale_fmus``
+    lists the project FMUs among the files built from other sources (:func:`stale_components`).
+    """
+    out = record(files if engine == "fmu" else None, stale_allowed=stale_allowed)
+    out["engine"] = engine
+    out["components"] = {name: str(path) for name, path in files.items()}
+    out["stale_fmus"] = stale_components(files)
+    return out
+
+
 __all__ = [
     "PACKAGES",
     "code_digest",
@@ -146,6 +184,8 @@ __all__ = [
     "package_versions",
     "project_version",
     "record",
+    "run_record",
     "source_hashes",
+    "stale_components",
     "stale_fmus",
 ]

@@ -14,7 +14,7 @@ from .core.kernel import Kernel
 from .core.master import Master
 from .core.results import Results
 from .core.stops import StopRules
-from .core.system import System, fmu_filename
+from .core.system import System, fmu_filename, fmu_path
 from .loop.disturbances import Disturbances
 from .loop.systems import NO_DISTURBANCES, closed_loop, load, with_disturbances
 from .paper.scenario import title_note
@@ -145,7 +145,7 @@ def make_kernel(system: System, fmu_dir: Path, coupling: str = "gauss-seidel", e
     """The kernel of a system on an engine: ``"fmu"`` (the built FMUs through FMI) or ``"inprocess"``.
 
     ``"inprocess"`` runs the same slave classes called directly, no FMI: the same numbers to the bit,
-    faster (:mod:`cosim.loop.inprocess`).
+    faster (:mod:`cosim.loop.inprocess`); it refuses an FMU in ``fmu_dir`` that is not a build of them.
     """
     if engine not in ENGINES:
         raise TailsitterError(f"engine {engine!r} is not one of {', '.join(ENGINES)}")
@@ -153,7 +153,7 @@ def make_kernel(system: System, fmu_dir: Path, coupling: str = "gauss-seidel", e
         return Master(system, fmu_dir, coupling)
     from .loop.inprocess import InProcessMaster
 
-    return InProcessMaster(system, coupling)
+    return InProcessMaster(system, coupling, fmu_dir=Path(fmu_dir))
 
 
 def run_limits(run: Run, limits: dict[str, float] | None) -> dict[str, float]:
@@ -272,6 +272,31 @@ def scenario_figures(scenario: scenarios.Scenario, runs: dict[str, Results], out
     return paths
 
 
+def write_provenance(out: Path, system: System, fmu_dir: Path, engine: str = "fmu", allow_stale: bool = False) -> dict:
+    """Create ``out`` and write its provenance.json: what makes the results (:func:`cosim.provenance.run_record`).
+
+    Written before the run, so that a run that is refused, fails or is killed still says what it ran.
+    """
+    from .provenance import run_record
+
+    files = {name: fmu_path(entry, fmu_dir).absolute() for name, entry in system.components.items()}
+    record = run_record(files, engine, stale_allowed=allow_stale)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
+    return record
+
+
+def stale_note(record: dict) -> str:
+    """What a summary says of the stale FMUs a run used (``--allow-stale``, or named outside ``--fmus``), or ``""``."""
+    stale = record.get("stale_fmus") or []
+    if not stale:
+        return ""
+    each = ", ".join(
+        f"{s['component']} {Path(s['fmu']).name} (built {s['built']}, sources {s['sources']})" for s in stale
+    )
+    return f"STALE FMUs run as built{' (--allow-stale)' if record.get('stale_fmus_allowed') else ''}: {each}"
+
+
 def execute(
     run: Run,
     fmu_dir: Path,
@@ -281,12 +306,13 @@ def execute(
     progress: Callable[[int], Callable[[int, int], None]] | None = None,
     engine: str = "fmu",
     stop_on_ground: bool = False,
+    allow_stale: bool = False,
 ) -> tuple[str, Results]:
-    """Run, write results.csv (as the run goes), units.csv, metrics.json and the figures into ``out``.
+    """Run, write provenance.json (first), results.csv (as the run goes), units.csv, metrics.json and the figures.
 
-    Returns a summary line and the results.
+    Returns a summary line and the results. ``allow_stale`` labels a run whose FMUs may be stale builds.
     """
-    out.mkdir(parents=True, exist_ok=True)
+    record = write_provenance(out, run.system, fmu_dir, engine, allow_stale)
     results = simulate(
         run, fmu_dir, coupling, limits, progress, engine, stream=out / "results.csv", stop_on_ground=stop_on_ground
     )
@@ -300,5 +326,7 @@ def execute(
     for key in ("L2_error", "Linf_error", "bound_ratio_max"):
         if metrics.get(key) is not None:
             parts.append(f"{key} = {metrics[key]:.4g}")
+    if stale_note(record):
+        parts.append(stale_note(record))
     parts.append(f"results in {out}/ ({len(figures)} figures)")
     return "; ".join(parts), results

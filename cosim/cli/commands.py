@@ -75,7 +75,6 @@ def cmd_build(args: argparse.Namespace) -> int:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from .. import runner
-    from ..core.system import fmus_present
 
     run = _prepare(args, args.scenario)
     fmu_dir = Path(args.fmus)
@@ -83,8 +82,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(runner.check(run, fmu_dir, args.coupling, max_abs, args.engine, args.stop_on_ground))
         return 0
-    if args.engine == "fmu" and (args.build or not fmus_present(run.system, fmu_dir)):
-        _build_missing(run.system, fmu_dir)
+    if args.engine == "fmu":
+        _build_missing(run.system, fmu_dir, allow_stale=args.allow_stale, force=args.build)
     out = Path(args.out)
     summary, results = runner.execute(
         run,
@@ -95,6 +94,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         progress=_progress_bar,
         engine=args.engine,
         stop_on_ground=args.stop_on_ground,
+        allow_stale=args.allow_stale,
     )
     print(summary)
     return _exit_status(results.stop, out)
@@ -143,15 +143,18 @@ def cmd_compare(args: argparse.Namespace) -> int:
         for run in runs.values():
             print(runner.check(run, fmu_dir, args.coupling, max_abs, args.engine, args.stop_on_ground))
         return 0
+    system = next(iter(runs.values())).system
     if args.engine == "fmu":
-        _build_missing(next(iter(runs.values())).system, fmu_dir)
+        _build_missing(system, fmu_dir, allow_stale=args.allow_stale)
+    out = Path(args.out)
+    provenance = runner.write_provenance(out, system, fmu_dir, args.engine, args.allow_stale)
     results = {}
     for law, run in runs.items():
         print(f"running {run.label} ...", file=sys.stderr)
         results[law] = runner.simulate(
             run, fmu_dir, args.coupling, max_abs, _progress_bar, args.engine, stop_on_ground=args.stop_on_ground
         )
-    print(compare.report(runs, results, Path(args.out)))
+    print(compare.report(runs, results, out, provenance))
     return 0
 
 
@@ -160,7 +163,7 @@ def _prepare_loop(args: argparse.Namespace):  # noqa: ANN202 - returns a runner.
 
     scenario = args.scenario if (args.scenario or args.system) else "state-tracking"
     run = _prepare(args, scenario)
-    _build_missing(run.system, Path(args.fmus))
+    _build_missing(run.system, Path(args.fmus), allow_stale=args.allow_stale)
     return run
 
 
@@ -230,11 +233,32 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return run_cli(args, "tailsitter bench " + " ".join(args.argv))
 
 
-def _build_missing(system, fmu_dir: Path) -> None:  # noqa: ANN001
+def _build_missing(system, fmu_dir: Path, allow_stale: bool = False, force: bool = False) -> None:  # noqa: ANN001
+    """Build the project FMUs the system names in ``fmu_dir`` that are missing or stale (all of them if ``force``).
+
+    A stale FMU (its build hash is not the installed sources') would run other code than ``--engine
+    inprocess`` does: it is rebuilt, one line on stderr each, unless ``allow_stale`` (the results say so).
+    A file without a build hash is not this project's FMU and is left as it is.
+    """
     from fmus.packaging import CATALOG
 
+    from ..provenance import fmu_build_hash, source_hashes
+
     known = {f"{s.model_identifier}.fmu": s.model_identifier for s in CATALOG}
-    wanted = [known[f] for f in system.components.values() if f in known and not (fmu_dir / f).exists()]
-    if wanted:
-        print(f"building {', '.join(wanted)} into {fmu_dir}", file=sys.stderr)
-        _build_all(fmu_dir, wanted)
+    named = [known[f] for f in dict.fromkeys(system.components.values()) if f in known]
+    fresh = [m for m in named if force or not (fmu_dir / f"{m}.fmu").exists()]
+    stale = []
+    if not allow_stale:
+        sources = source_hashes()
+        for model in (m for m in named if m not in fresh):
+            path, built = fmu_dir / f"{model}.fmu", fmu_build_hash(fmu_dir / f"{model}.fmu")
+            if built is not None and built != sources[model]:
+                print(
+                    f"rebuilding stale {path}: built from sources {built}, the installed sources are {sources[model]}",
+                    file=sys.stderr,
+                )
+                stale.append(model)
+    if fresh:
+        print(f"building {', '.join(fresh)} into {fmu_dir}", file=sys.stderr)
+    if fresh or stale:
+        _build_all(fmu_dir, fresh + stale)

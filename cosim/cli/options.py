@@ -144,7 +144,19 @@ def add_model_options(p: argparse.ArgumentParser, stop_help: str) -> None:
     )
     p.add_argument("--without", action="append", default=[], metavar="DEVIATION", help="revert one deviation")
     p.add_argument("--controller", default=None, help="replace the controller component by this FMU")
-    p.add_argument("--fmus", default="dist", type=folder, help="folder of the FMUs (default: dist; built if missing)")
+    p.add_argument(
+        "--fmus",
+        default="dist",
+        type=folder,
+        help="folder of the FMUs (default: dist; a project FMU missing or stale, i.e. built from other sources than "
+        "the installed ones, is built first)",
+    )
+    p.add_argument(
+        "--allow-stale",
+        action="store_true",
+        help="run the stale project FMUs in --fmus as they are instead of rebuilding them, labelled so in "
+        "provenance.json and the summary (the in-process engine still refuses a stale FMU)",
+    )
     p.add_argument("--stop-time", type=positive_seconds, default=None, help=stop_help)
     p.add_argument("--step", type=positive_seconds, default=None, help="communication step [s]")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="set a parameter: plant.m=2.5")

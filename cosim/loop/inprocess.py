@@ -19,12 +19,13 @@ from pathlib import Path
 from typing import Any
 
 from fmus.common.ports import INPUT, OUTPUT, PARAMETER, Port, output_dependencies
-from fmus.packaging.catalog import CATALOG
+from fmus.packaging.catalog import CATALOG, FmuSpec
+from fmus.packaging.stage import sources_digest
 
-from ..core.errors import FmuError, SystemDescriptionError
+from ..core.errors import FmuError, SystemDescriptionError, TailsitterError
 from ..core.kernel import Kernel
 from ..core.stepper import DISCARD, ERROR, FATAL, STATUS_NAMES, CallFailed, Stepper
-from ..core.system import System
+from ..core.system import System, fmu_path
 from ..core.variables import KINDS, Interface, Variable
 
 _CAUSALITY = {INPUT: "input", OUTPUT: "output", PARAMETER: "parameter"}
@@ -43,14 +44,44 @@ def port_interface(name: str, ports: tuple[Port, ...], label: str | None = None)
     return Interface(name, variables, depends, label)
 
 
-def project_class(name: str, fmu: str) -> type:
-    """The slave class of one of this project's FMUs, from its file name (``QuadBiplane.fmu``)."""
+def project_class(name: str, fmu: str, fmu_dir: Path | None = None) -> type:
+    """The installed slave class of component ``name``'s FMU (``QuadBiplane.fmu``), when it is that FMU's code.
+
+    The in-process engine can run only the installed sources: a file the component names (relative to
+    ``fmu_dir``, or absolute) that exists must be a project FMU built from them, or the run is refused in one
+    line (a stale build, another FMU: ``--engine fmu`` runs it). A catalogued name with no file is the
+    installed class of that name (what campaigns and tests name).
+    """
     ident = Path(fmu).name.removesuffix(".fmu")
     specs = {s.model_identifier: s for s in CATALOG}
     if ident not in specs:
         known = ", ".join(specs)
-        raise SystemDescriptionError(f"component {name}: {fmu} is not an FMU of this project (in process: {known})")
+        raise SystemDescriptionError(
+            f"component {name}: {fmu} is not an FMU of this project (in process: {known}); run it with --engine fmu"
+        )
+    if fmu_dir is not None or Path(fmu).is_absolute():
+        path = fmu_path(fmu, fmu_dir or ".")
+        if path.is_file():
+            _check_build(name, path, specs[ident])
     return getattr(importlib.import_module(f"fmus.{specs[ident].package}.slave"), ident)
+
+
+def _check_build(name: str, path: Path, spec: FmuSpec) -> None:
+    """Refuse a component's FMU file that is not a build of the installed sources of its model."""
+    from ..provenance import fmu_build_hash
+
+    built, sources = fmu_build_hash(path), sources_digest(spec)
+    if built is None:
+        raise TailsitterError(
+            f"component {name}: {path} is not an FMU built by this project (no build hash in its modelDescription): "
+            f"the in-process engine runs only the installed {spec.model_identifier}; run it with --engine fmu"
+        )
+    if built != sources:
+        raise TailsitterError(
+            f"component {name}: {path} is stale (built from sources {built}, the installed sources are {sources}): "
+            f"the in-process engine runs the installed sources, not this FMU; rebuild it (tailsitter build --out "
+            f"{path.parent} --only {spec.model_identifier}), or run it as built with --engine fmu --allow-stale"
+        )
 
 
 class SlaveStepper(Stepper):
@@ -176,7 +207,9 @@ class SlaveStepper(Stepper):
 class InProcessMaster(Kernel):
     """:class:`~cosim.core.master.Master` without FMI: the project's slave classes, called directly.
 
-    Components are FMUs of this project, named by file (``QuadBiplane.fmu``); options as for the kernel.
+    Components are FMUs of this project, named by file (``QuadBiplane.fmu``); with ``fmu_dir`` (the folder
+    of the system's FMUs, ``--fmus``) a named file that exists must be a build of the installed sources
+    (:func:`project_class`); options as for the kernel.
     """
 
     def __init__(
@@ -185,7 +218,8 @@ class InProcessMaster(Kernel):
         coupling: str = "gauss-seidel",
         initialization: str = "propagate",
         jacobi_sample: str = "after-step",
+        fmu_dir: Path | None = None,
     ) -> None:
         self.system = system
-        units = {name: SlaveStepper(name, project_class(name, fmu)) for name, fmu in system.components.items()}
+        units = {name: SlaveStepper(name, project_class(name, fmu, fmu_dir)) for name, fmu in system.components.items()}
         super().__init__(units, system.connections, system.parameters, coupling, initialization, jacobi_sample)

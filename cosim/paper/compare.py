@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..core.results import Results
-from ..runner import Run, figure_note, run_metrics, scenario_figures
+from ..runner import Run, figure_note, run_metrics, scenario_figures, stale_note
 from .metrics import PAPER_NUMBERS, TOUCHDOWN_TOLERANCE, metrics_table
 from .scenario import Scenario
 
@@ -158,8 +158,12 @@ def paper_rows(section: str) -> dict[str, dict]:
     return {k: v for k, v in PAPER_NUMBERS.items() if section in k}
 
 
-def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
-    """Write per-law results and metrics, the figures side by side, comparison.md and .json; return the text."""
+def report(runs: dict[str, Run], results: dict[str, Results], out: Path, provenance: dict | None = None) -> str:
+    """Write per-law results and metrics, the figures side by side, comparison.md and .json; return the text.
+
+    ``provenance`` is the record written at the top of ``out`` before the runs (:func:`cosim.runner.write_provenance`):
+    comparison.json points to it, and comparison.md says when the runs used stale FMUs.
+    """
     out.mkdir(parents=True, exist_ok=True)
     metrics: dict[str, dict] = {}
     for law, res in results.items():
@@ -185,6 +189,8 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
         d = any_run.diagnostic
         lines += [f"**Diagnostic `{d.name}`, not a vehicle**: {d.summary}. {d.justification}", ""]
     lines.append(f"Communication step {any_run.step} s, stop time {any_run.stop_time} s.")
+    if provenance is not None and stale_note(provenance):
+        lines.append(f"**{stale_note(provenance)}** (provenance.json).")
     if any_run.disturbances.components:
         lines.append(f"Disturbances (DESIGN 10, docs/disturbances.md): {any_run.disturbances.label()}.")
     lines += ["", _step_line(scenario, any_run.step), ""]
@@ -217,6 +223,7 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path) -> str:
                 "metrics": metrics,
                 "deviations": [d.name for d in any_run.deviations],
                 "diagnostic": any_run.diagnostic.name if any_run.diagnostic else None,
+                "provenance": "provenance.json" if provenance is not None else None,
             },
             indent=2,
         )
