@@ -5,6 +5,7 @@
 - :mod:`.validate` checks every sampled name against the FMUs' port declarations, before anything runs;
 - :mod:`.tasks` is the one place that calls the co-simulation (:func:`~.tasks.run_task`);
 - :mod:`.store` writes each finished task at once (one Parquet file per task) and consolidates the tables;
+- :mod:`.guard` keeps one model version per table: workers and rows of other code than the client's are refused;
 - :mod:`.execute` runs the tasks on a LocalCluster or an existing Dask scheduler, with a progress bar;
 - :mod:`.stats`, :mod:`.report` and :mod:`.figures` make the campaign report;
 - :mod:`.cli` adds ``tailsitter campaign`` and ``tailsitter campaign-report``.

@@ -27,6 +27,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
             engine=args.engine,
             fmu_dir=Path(args.fmus),
             progress=not args.no_progress,
+            allow_code_change=args.allow_code_change,
         )
     except KeyboardInterrupt:
         print(f"tailsitter: campaign interrupted; finished tasks are in {out}/tasks: add --resume", file=sys.stderr)
@@ -76,6 +77,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         "--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler, tcp://host:port"
     )
     p.add_argument("--resume", action="store_true", help="finish a killed or failed campaign: run only what is missing")
+    p.add_argument(
+        "--allow-code-change",
+        action="store_true",
+        help="with --resume: finish a campaign started under other code (each row records its code_digest)",
+    )
     p.add_argument("--engine", default="inprocess", choices=["inprocess", "fmu"], help="in-process models or the FMUs")
     p.add_argument("--fmus", default="dist", help="folder of the FMUs for --engine fmu (built if missing)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

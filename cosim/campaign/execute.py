@@ -10,24 +10,30 @@ Workers: each is a separate process with one thread. A LocalCluster's worker pro
 (``dask worker`` without ``--no-nanny``), see README (Campaigns). With ``engine = "fmu"`` the client reads the
 FMUs once and scatters their bytes to every worker, which writes them to a content-addressed folder in its
 temporary directory (:func:`.tasks.fmu_cache`): no shared file system is needed.
+
+One model version per table (:mod:`.guard`): every worker reports its code digest and package versions on
+first contact, and the campaign does not start if one differs from the client's; a worker that joins later is
+caught by its first row (each row carries the digest of the code that computed it): the client does not write
+it, writes the other rows already computed, and stops the campaign.
 """
 
 from __future__ import annotations
 
 import logging
-import os
 import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from .kernel import TailsitterError
+from .guard import row_refusal, worker_identity, worker_refusal
+from .kernel import TailsitterError, fmu_build_hash, record, source_hashes
 from .sampling import NOMINAL_ID, draw_samples
 from .spec import CampaignSpec
-from .store import CampaignStore
-from .tasks import Task, run_task
+from .store import CampaignStore, task_filename
+from .tasks import Task, TaskResult, run_task
 from .validate import validate_spec
 
 #: Environment of each LocalCluster worker process, set before it imports numpy.
@@ -73,7 +79,9 @@ def build_tasks(spec: CampaignSpec, engine: str = "inprocess") -> list[Task]:
 
 
 def fmu_bytes(tasks: list[Task], fmu_dir: Path) -> dict[str, bytes]:
-    """The FMU files the tasks' loops use, built into ``fmu_dir`` if missing, as bytes."""
+    """The FMU files the tasks' loops use, as bytes; those missing from ``fmu_dir``, or built from other sources
+    than the installed ones (the build hash in their modelDescription), are built there first, so the workers run
+    the client's models."""
     from fmus.packaging import build_all
     from fmus.packaging.catalog import CATALOG
 
@@ -86,10 +94,23 @@ def fmu_bytes(tasks: list[Task], fmu_dir: Path) -> dict[str, bytes]:
             prepare_run(t.scenario, t.preset, law, {}, t.stop_time, t.step, t.disturbances).system.components.values()
         )
     known = {f"{s.model_identifier}.fmu": s.model_identifier for s in CATALOG}
-    missing = [known[n] for n in sorted(names) if n in known and not (fmu_dir / n).exists()]
+    sources = source_hashes()
+    missing, stale = [], []
+    for name in sorted(n for n in names if n in known):
+        model, path = known[name], fmu_dir / name
+        if not path.exists():
+            missing.append(model)
+        elif (built := fmu_build_hash(path)) != sources[model]:
+            print(
+                f"rebuilding {model}: {path} was built from sources {built or 'unknown'}, "
+                f"the installed sources are {sources[model]}",
+                file=sys.stderr,
+            )
+            stale.append(model)
     if missing:
         print(f"building {', '.join(missing)} into {fmu_dir}", file=sys.stderr)
-        build_all(fmu_dir, missing)
+    if missing or stale:
+        build_all(fmu_dir, missing + stale)
     return {n: (fmu_dir / n).read_bytes() for n in sorted(names)}
 
 
@@ -129,11 +150,6 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
         cluster.close()
 
 
-def blas_threads() -> str | None:
-    """OPENBLAS_NUM_THREADS in this process's environment (run on each worker by :func:`run_campaign`)."""
-    return os.environ.get("OPENBLAS_NUM_THREADS")
-
-
 def _progress(total: int, initial: int):  # noqa: ANN202 - a tqdm bar
     from tqdm import tqdm
 
@@ -150,39 +166,47 @@ def run_campaign(
     engine: str = "inprocess",
     fmu_dir: Path = Path("dist"),
     progress: bool = True,
+    allow_code_change: bool = False,
 ) -> CampaignRun:
-    """Run (or finish, with ``resume``) a campaign into ``out``; the tables are consolidated once all are done."""
+    """Run (or finish, with ``resume``) a campaign into ``out``; the tables are consolidated once all are done.
+
+    ``allow_code_change`` lets a resume run under another code digest than the campaign's rows: the new rows
+    carry the new digest. A worker or a row of other code than the client's stops the campaign (TailsitterError).
+    """
     if workers is not None and scheduler is not None:
         raise TailsitterError("--workers and --scheduler exclude each other (a scheduler has its own workers)")
     if workers is not None and workers < 1:
         raise TailsitterError(f"--workers {workers}: must be at least 1")
+    if allow_code_change and not resume:
+        raise TailsitterError("--allow-code-change goes with --resume (a new campaign runs one code)")
+    mine = worker_identity()
+    code = str(mine["code_digest"])
     tasks = build_tasks(spec, engine)
     store = CampaignStore(out, spec)
-    done = store.open(resume, spec_text)
+    store.check(resume, code, allow_code_change)  # before any FMU is built
+    pending = [t for t in tasks if t.key not in store.done()]
+    payload = fmu_bytes(pending, Path(fmu_dir)) if engine == "fmu" and pending else None
+    files = {n.removesuffix(".fmu"): Path(fmu_dir) / n for n in payload} if payload else None
+    done = store.open(resume, spec_text, record(files), allow_code_change)
     todo = [t for t in tasks if t.key not in done]
     summary = CampaignRun(total=len(tasks), skipped=len(tasks) - len(todo))
     t0 = time.perf_counter()
     if todo:
-        from distributed import as_completed
-
-        payload = fmu_bytes(todo, Path(fmu_dir)) if engine == "fmu" else None
         with dask_client(workers, scheduler) as client:
-            summary.worker_blas = client.run(blas_threads)  # type: ignore[attr-defined]
-            summary.workers = len(summary.worker_blas)
+            reports = client.run(worker_identity, on_error="return")  # type: ignore[attr-defined]
+            summary.worker_blas = {a: r.get("blas") if isinstance(r, dict) else None for a, r in reports.items()}
+            summary.workers = len(reports)
+            refusal = worker_refusal(reports, mine)
+            if refusal:
+                raise TailsitterError(refusal)
             fmus = client.scatter(payload, broadcast=True) if payload else None  # type: ignore[attr-defined]
             tag = spec.digest()[:10]
             keys = [f"campaign-{tag}-{t.sample_id}-{t.law}" for t in todo]
             futures = client.map(run_task, todo, fmus=fmus, key=keys, pure=False)  # type: ignore[attr-defined]
+            names = {k: task_filename(t.sample_id, t.law)[: -len(".parquet")] for k, t in zip(keys, todo, strict=True)}
             bar = _progress(len(tasks), summary.skipped) if progress else None
             try:
-                for future in as_completed(futures):
-                    try:
-                        store.write(future.result())
-                        summary.ran += 1
-                    except Exception as exc:  # noqa: BLE001 - one failed task must not lose the others
-                        summary.failed.append(f"{future.key}: {type(exc).__name__}: {exc}")
-                    if bar is not None:
-                        bar.update(1)
+                _collect(client, futures, names, store, summary, code, bar)
             finally:
                 if bar is not None:
                     bar.close()
@@ -190,3 +214,60 @@ def run_campaign(
     if not summary.failed:
         store.consolidate()
     return summary
+
+
+def _collect(
+    client: Any,
+    futures: list[Any],
+    names: dict[str, str],
+    store: CampaignStore,
+    summary: CampaignRun,
+    code: str,
+    bar: Any,
+) -> None:
+    """Write each result the moment it arrives; at the first row of other code than ``code``, write the rows
+    already computed, cancel the rest and stop (TailsitterError)."""
+    from distributed import as_completed
+
+    seen: set[str] = set()
+
+    def write(future: Any, result: TaskResult) -> None:
+        try:
+            store.write(result)
+            summary.ran += 1
+        except Exception as exc:  # noqa: BLE001 - one failed task must not lose the others
+            summary.failed.append(f"{future.key}: {type(exc).__name__}: {exc}")
+
+    for future in as_completed(futures):
+        seen.add(future.key)
+        try:
+            result = future.result()
+        except Exception as exc:  # noqa: BLE001 - one failed task must not lose the others
+            summary.failed.append(f"{future.key}: {type(exc).__name__}: {exc}")
+        else:
+            refusal = row_refusal(names[future.key], result.row, code, _holder(client, future))
+            if refusal:
+                finished = [f for f in futures if f.key not in seen and f.status == "finished"]
+                client.cancel([f for f in futures if f.key not in seen and f.status != "finished"])
+                for f in finished:
+                    try:
+                        other = f.result()
+                    except Exception:  # noqa: BLE001, S112 - a failed task has no row to keep
+                        continue
+                    if row_refusal(names[f.key], other.row, code, None) is None:
+                        write(f, other)
+                raise TailsitterError(
+                    f"{refusal}: row refused, campaign stopped; {len(store.done())} of {summary.total} rows are in "
+                    f"{store.tasks_dir} (--resume finishes it once every worker runs the client's code)"
+                )
+            write(future, result)
+        if bar is not None:
+            bar.update(1)
+
+
+def _holder(client: Any, future: Any) -> str | None:
+    """Address of the worker that holds (computed) ``future``'s result, or None."""
+    try:
+        return next(iter(client.who_has([future]).get(future.key, ())), None)
+    except Exception:  # noqa: BLE001 - only for the message
+        return None

@@ -19,6 +19,7 @@ from ..loop.systems import closed_loop
 from ..paper.metrics import l2_norm
 from ..paper.plotting import DEG, new_figure, save
 from ..paper.scenario import PRESETS
+from ..provenance import code_digest, fmu_build_hash, package_versions, record, source_hashes
 
 #: The keys of a campaign's ``disturbances`` table (the optional components' names).
 DISTURBANCE_KEYS = tuple(DISTURBANCE_COMPONENTS)
@@ -34,12 +35,17 @@ __all__ = [
     "System",
     "TailsitterError",
     "closed_loop",
+    "code_digest",
+    "fmu_build_hash",
     "fmu_filename",
     "l2_norm",
     "new_figure",
+    "package_versions",
+    "record",
     "runner",
     "save",
     "scenarios",
+    "source_hashes",
     "split_name",
     "TimeGrid",
 ]

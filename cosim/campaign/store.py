@@ -3,10 +3,15 @@
 Layout of ``DIR``:
 
 - ``campaign.json``: the spec's digest, its source and the list of laws (a resume must match the digest);
+  ``provenance``, the :func:`cosim.provenance.record` of the client that started it (version, commit and dirty
+  flag, ``code_digest``, FMU build hashes, package versions); ``code_digests``, the code digests of the rows
+  written, in the order they first appeared; ``resumes``, the record of each client that resumed it. A resume
+  under a code digest no row has yet is refused unless asked for (``allow_code_change``);
 - ``spec.toml``: a copy of the spec;
 - ``tasks/s000012__mrac-pp.parquet`` (``nominal__mrac-pp.parquet`` for the nominal run): one file per finished
-  task, one row: the row's columns and the downsampled trajectory as list columns ``traj.<signal>``. It is
-  written to a temporary name and renamed, so a file that exists is whole, whatever killed the writer;
+  task, one row: the row's columns (``code_digest`` the last) and the downsampled trajectory as list columns
+  ``traj.<signal>``. It is written to a temporary name and renamed, so a file that exists is whole, whatever
+  killed the writer;
 - ``results.parquet``: every row, sorted by (sample id, law), no trajectories;
 - ``trajectories.parquet``: the trajectories in long form (sample_id, law, time, x, z, theta, ...).
 
@@ -23,7 +28,7 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .kernel import TailsitterError
+from .kernel import TailsitterError, record
 from .spec import CampaignSpec
 from .tasks import TRAJECTORY, TaskResult
 
@@ -48,6 +53,7 @@ ROW_FIELDS: tuple[tuple[str, pa.DataType], ...] = (
     ("peak_thrust", pa.float64()),
     ("final_time", pa.float64()),
     ("wall_time_s", pa.float64()),
+    ("code_digest", pa.string()),
 )
 
 
@@ -86,33 +92,71 @@ class CampaignStore:
         self.spec = spec
         self.tasks_dir = self.out / TASKS
         self.schema = task_schema(spec)
+        #: Code digests of the rows written (``campaign.json``'s ``code_digests``), in order of appearance.
+        self.code_digests: list[str] = []
 
-    def open(self, resume: bool, spec_text: str) -> set[tuple[int, str]]:
-        """Create the folder, or check it is this spec's when resuming; return the keys already done."""
-        manifest = self.out / MANIFEST
-        if manifest.exists():
-            if not resume:
-                raise TailsitterError(
-                    f"{self.out} holds a campaign already: --resume finishes it, or choose another --out"
-                )
-            old = json.loads(manifest.read_text())
-            if old.get("digest") != self.spec.digest():
-                raise TailsitterError(
-                    f"{self.out} was started with another spec ({old.get('source')}): the samples would differ; "
-                    "resume with the same spec, or choose another --out"
-                )
-        elif self.tasks_dir.exists() and any(self.tasks_dir.iterdir()):
-            raise TailsitterError(f"{self.out}/{TASKS} has task files but no {MANIFEST}: not a campaign folder")
+    def manifest(self) -> dict | None:
+        """The folder's ``campaign.json``, or None if it has none."""
+        path = self.out / MANIFEST
+        return json.loads(path.read_text()) if path.exists() else None
+
+    def check(self, resume: bool, code: str, allow_code_change: bool = False) -> None:
+        """Refuse a folder that holds a campaign unless ``resume``; a resume with another spec, or under a code
+        digest (``code``) the campaign's rows do not have yet unless ``allow_code_change``."""
+        old = self.manifest()
+        if old is None:
+            if self.tasks_dir.exists() and any(self.tasks_dir.iterdir()):
+                raise TailsitterError(f"{self.out}/{TASKS} has task files but no {MANIFEST}: not a campaign folder")
+            return
+        if not resume:
+            raise TailsitterError(f"{self.out} holds a campaign already: --resume finishes it, or choose another --out")
+        if old.get("digest") != self.spec.digest():
+            raise TailsitterError(
+                f"{self.out} was started with another spec ({old.get('source')}): the samples would differ; "
+                "resume with the same spec, or choose another --out"
+            )
+        started = (old.get("provenance") or {}).get("code_digest")
+        known = [d for d in (started, *old.get("code_digests", [])) if d]
+        if code not in known and not allow_code_change:
+            was = ", ".join(dict.fromkeys(known)) or "unknown (its campaign.json predates code digests)"
+            raise TailsitterError(
+                f"{self.out} was run with code {was} and this client runs code {code}: its table would mix model "
+                "versions; "
+                "resume from the campaign's code, or add --allow-code-change (each row records its code_digest)"
+            )
+
+    def open(
+        self,
+        resume: bool,
+        spec_text: str,
+        provenance: dict[str, object] | None = None,
+        allow_code_change: bool = False,
+    ) -> set[tuple[int, str]]:
+        """Create the folder, or check it is this spec's when resuming (:meth:`check`); return the keys done.
+
+        ``provenance`` (default :func:`cosim.provenance.record` of the installed sources) is the client's: the
+        campaign's ``provenance`` when it starts, one more entry of ``resumes`` when it resumes.
+        """
+        provenance = record() if provenance is None else provenance
+        self.check(resume, str(provenance["code_digest"]), allow_code_change)
         self.tasks_dir.mkdir(parents=True, exist_ok=True)
-        if not manifest.exists():
+        info = self.manifest()
+        if info is None:
             (self.out / "spec.toml").write_text(spec_text)
             info = {"digest": self.spec.digest(), "source": self.spec.source, "laws": list(self.spec.laws)}
-            tmp = manifest.with_suffix(".tmp")
-            tmp.write_text(json.dumps(info, indent=2) + "\n")
-            os.replace(tmp, manifest)
+            info.update(provenance=provenance, code_digests=[], resumes=[])
+        else:
+            info["resumes"] = [*info.get("resumes", []), provenance]
+        self.code_digests = list(info.get("code_digests", []))
+        self._write_manifest(info)
         for stale in self.tasks_dir.glob(".*.tmp"):
             stale.unlink()  # a write the kill interrupted: its task is not done
         return self.done()
+
+    def _write_manifest(self, info: dict) -> None:
+        tmp = (self.out / MANIFEST).with_suffix(".tmp")
+        tmp.write_text(json.dumps(info, indent=2) + "\n")
+        os.replace(tmp, self.out / MANIFEST)
 
     def done(self) -> set[tuple[int, str]]:
         """Keys (sample id, law) of the tasks whose file exists."""
@@ -120,15 +164,22 @@ class CampaignStore:
         return {k for k in keys if k is not None}
 
     def write(self, result: TaskResult) -> Path:
-        """Write one finished task (atomically: a temporary file renamed)."""
-        record = dict(result.row)
+        """Write one finished task (atomically: a temporary file renamed); a row under a code digest the
+        campaign has no row of yet adds it to ``campaign.json``'s ``code_digests``."""
+        row = dict(result.row)
         for name in ("time", *TRAJECTORY):
-            record[TRAJ_PREFIX + name] = [float(v) for v in result.trajectory[name]]
-        table = pa.Table.from_pylist([record], schema=self.schema)
+            row[TRAJ_PREFIX + name] = [float(v) for v in result.trajectory[name]]
+        table = pa.Table.from_pylist([row], schema=self.schema)
         path = self.tasks_dir / task_filename(int(result.row["sample_id"]), str(result.row["law"]))  # type: ignore[arg-type]
         tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
         pq.write_table(table, tmp)
         os.replace(tmp, path)
+        digest = row.get("code_digest")
+        if isinstance(digest, str) and digest not in self.code_digests:
+            self.code_digests.append(digest)
+            info = self.manifest()
+            if info is not None:
+                self._write_manifest({**info, "code_digests": list(self.code_digests)})
         return path
 
     def read_tasks(self) -> pa.Table:

@@ -2,7 +2,8 @@
 
 A :class:`Task` is a small frozen value (picklable: it travels to a Dask worker); :func:`run_task` returns its
 :class:`TaskResult`, one table row and a downsampled trajectory. The row holds nothing that depends on the
-worker but ``wall_time_s``.
+worker but ``wall_time_s`` and ``code_digest``, the digest of the code that computed it (the worker's: the
+client refuses a row whose digest is not its own, :mod:`.guard`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from .kernel import (
     TailsitterError,
     TimeGrid,
     closed_loop,
+    code_digest,
     fmu_filename,
     l2_norm,
     runner,
@@ -204,6 +206,7 @@ def run_task(task: Task, fmus: dict[str, bytes] | None = None) -> TaskResult:
     sets = {**dict(task.sets), **{k: repr(v) if isinstance(v, float) else str(v) for k, v in task.values}}
     run = prepare_run(task.scenario, task.preset, task.law, sets, task.stop_time, task.step, task.disturbances)
     row: dict[str, object] = {"sample_id": task.sample_id, "law": task.law, **dict(task.values)}
+    row["code_digest"] = code_digest()  # this process's code: what the client checks against its own
     if task.engine == "fmu" and not fmus:
         raise TailsitterError("engine 'fmu' needs the FMUs' bytes (run_task(task, fmus))")
     fmu_dir = fmu_cache(fmus) if task.engine == "fmu" and fmus else Path(".")
