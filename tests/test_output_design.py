@@ -56,23 +56,76 @@ def test_lyapunov_17_and_37_residuals(design) -> None:
     assert design.re_max_transient < design.re_min_ref  # Thm III.2's rate condition holds as printed
 
 
+def _certified_bound(A: np.ndarray, Z1: np.ndarray, Z3: np.ndarray, margin: float = 1e-6) -> float:
+    """Weak duality for min t s.t. I <= M <= t I, A^T M + M A <= -margin I, written out here on its own:
+    Z1, Z3 >= 0 and Z2 = Z1 - (A Z3 + Z3 A^T) >= 0 give t* >= (tr Z1 + margin tr Z3) / tr Z2."""
+    Z2 = Z1 - (A @ Z3 + Z3 @ A.T)
+    for Z in (Z1, 0.5 * (Z2 + Z2.T), Z3):
+        assert np.linalg.eigvalsh(Z)[0] >= 0.0  # dual feasible, exactly (not to a solver's tolerance)
+    return float((np.trace(Z1) + margin * np.trace(Z3)) / np.trace(Z2))
+
+
 def test_lmi_33_solution_is_verified_and_of_smallest_condition(design) -> None:
+    """The shipped M~ satisfies (33) and M~ >= I, and the dual certificate shipped with it proves that no
+    M~ >= I satisfying (33) has a condition number below 1 - 1e-5 of its own: optimality by a residual
+    of duality that no solver status can break."""
+    from fmus.controller import m_tilde_data
+
     M = design.M
-    np.testing.assert_allclose(M, M.T, atol=0)
+    assert design.M_origin == "shipped:output-tracking/literal+reproduction"
+    np.testing.assert_array_equal(M, M.T)
     eig = np.linalg.eigvalsh(M)
-    assert eig[0] >= 1.0 - 1e-6  # the normalization M~ >= I
-    assert lmi_max_eig(design.A_ref, M) <= 0.0  # (33) holds, strictly by the margin
-    assert design.M_condition == pytest.approx(eig[-1] / eig[0], rel=1e-9)
-    # the objective: no M~ >= I satisfying (33) has eigenvalues below 0.99 t* (a second, feasibility-only solve)
-    cp = pytest.importorskip("cvxpy")
-    t_star = float(eig[-1])
-    for factor, feasible in ((0.99, False), (1.01, True)):
-        X = cp.Variable((9, 9), symmetric=True)
-        A = design.A_ref
-        cons = [X >> np.eye(9), X << factor * t_star * np.eye(9), A.T @ X + X @ A << -1e-6 * np.eye(9)]
-        problem = cp.Problem(cp.Minimize(0), cons)
-        problem.solve(solver="CLARABEL")
-        assert (problem.status == "optimal") is feasible, (factor, problem.status)
+    assert eig[0] >= 1.0 - 1e-9  # the normalization M~ >= I
+    assert lmi_max_eig(design.A_ref, M) <= -0.5e-6  # (33) holds, strictly by the margin
+    assert design.M_condition == pytest.approx(eig[-1] / eig[0], rel=1e-12)
+    entry = m_tilde_data.find(design.A_ref)
+    bound = _certified_bound(design.A_ref, entry.Z1, entry.Z3)
+    assert bound <= design.M_condition <= bound * (1.0 + 1e-5)
+    assert design.M_condition == pytest.approx(389.5393512, rel=1e-9)  # docs/output-tracking.md
+
+
+def test_a_fresh_lmi_solve_reaches_the_shipped_optimum(design) -> None:
+    """t* is unique though M~ is not: a solve today (whatever the solver build) certifies the same optimal
+    condition number to 1e-5, by its own dual certificate, and its M~ satisfies (33)."""
+    pytest.importorskip("cvxpy")
+    from fmus.controller.lmi import solve_lmi
+
+    sol = solve_lmi(design.A_ref)
+    bound = _certified_bound(design.A_ref, sol.Z1, sol.Z3)
+    assert bound <= sol.condition <= bound * (1.0 + 1e-5)
+    assert sol.condition == pytest.approx(design.M_condition, rel=1e-5)
+    assert lmi_max_eig(design.A_ref, sol.M) <= 0.0
+
+
+def test_shipped_m_tilde_refuses_what_fails_its_checks(design) -> None:
+    """A shipped entry that does not verify against the design's A~_ref is refused, naming the check."""
+    from dataclasses import replace
+
+    from fmus.controller import m_tilde_data
+
+    entry = m_tilde_data.find(design.A_ref)
+    extended = next(d for d in m_tilde_data.load() if d.name.endswith("extended"))
+    cases = {
+        "smallest eigenvalue of M~": replace(entry, M=0.5 * entry.M),
+        "not dual feasible": replace(entry, Z1=extended.Z1, Z3=extended.Z3),
+        "exceeds the certified lower bound": replace(entry, Z1=entry.Z1 + 1e-3 * np.eye(9)),  # feasible, weak
+        "not symmetric": replace(entry, M=entry.M + np.triu(np.full((9, 9), 1e-12), 1)),
+    }
+    for text, bad in cases.items():
+        with pytest.raises(ValueError, match=re.escape(text)):
+            m_tilde_data.shipped_solution(design.A_ref, (bad,))
+    assert m_tilde_data.shipped_solution(design.A_ref + 1e-3, (entry,)) is None  # another design: no match
+
+
+def test_the_shipped_designs_need_no_cvxpy(monkeypatch) -> None:
+    """Without cvxpy the published design still builds (shipped M~); a changed design asks for cvxpy."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "cvxpy", None)  # import cvxpy raises ImportError
+    assert build_output_design(OutputParams.paper()).M_origin.startswith("shipped:")
+    changed = OutputParams.from_values({"Q_LQR[1]": 6e3})
+    with pytest.raises(ValueError, match="needs cvxpy"):
+        build_output_design(changed)
 
 
 def test_matching_36_has_no_exact_solution_and_is_solved_by_least_squares(design) -> None:

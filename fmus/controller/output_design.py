@@ -4,7 +4,8 @@
 - Riccati equation (11) for P_LQR, the baseline gain K_LQR = R^-1 B~^T P_LQR, A~_ref = A~ - B~ K_LQR;
 - Lyapunov equations (17) for P_y and (37) for P~_transient;
 - matching condition (36) by least squares (no exact solution exists for the paper's matrices, DESIGN 2);
-- M~ from the LMI (33) (:mod:`.lmi`) or from parameters, verified.
+- M~ from the LMI (33): shipped for the published designs (:mod:`.m_tilde_data`), else solved (:mod:`.lmi`);
+  or from parameters; verified in every case.
 
 Every check raises ``ValueError("<variable> = <value> ...: <what is required>")``; the matching residual of
 (36) is reported, not refused (Thm III.2's guarantee then rests on simulation, not on the theorem).
@@ -33,6 +34,7 @@ from .design import (
     plant_matrices,
 )
 from .lmi import solve_lmi
+from .m_tilde_data import shipped_solution
 from .output_parameters import OutputParams
 
 #: Rows of x_p = [theta, thetadot, x_A, z_A, xdot_A, zdot_A] that make up y = [theta, x_A, z_A] (Sec IV.E).
@@ -122,6 +124,8 @@ class OutputTrackingDesign:
     re_max_achieved: float
     x_trim: np.ndarray = field(default_factory=lambda: np.zeros(6))
     theta_reference: float | None = None
+    #: Where M~ came from: "shipped:<design>", the solver's name, "parameter", or "unused" (no barrier).
+    M_origin: str = "unused"
 
     def report(self) -> dict[str, float]:
         """The measured numbers, for logs and results."""
@@ -132,20 +136,25 @@ class OutputTrackingDesign:
         return {k: float(getattr(self, k)) for k in keys.split()}
 
 
-def _constraint_matrix(p: OutputParams, A_ref: np.ndarray, check: bool) -> tuple[np.ndarray, float]:
-    """M~ from the LMI (33) or the M_tilde parameters; (M~, condition number), verified if ``check``."""
+def _constraint_matrix(p: OutputParams, A_ref: np.ndarray, check: bool) -> tuple[np.ndarray, float, str]:
+    """M~ from the LMI (33) or the M_tilde parameters: (M~, condition number, where it came from), verified.
+
+    'lmi': the shipped M~ of a published design (same bits everywhere), else a solve; 'parameter': M_tilde.
+    """
     if p.M_tilde_source == "lmi":
-        try:
-            sol = solve_lmi(A_ref)
-        except ImportError as exc:  # a refusal with what to install, not an FMI fatal error
-            raise ValueError(str(exc)) from exc
-        return sol.M, sol.condition
+        sol = shipped_solution(A_ref)
+        if sol is None:
+            try:
+                sol = solve_lmi(A_ref)
+            except ImportError as exc:  # a refusal with what to install, not an FMI fatal error
+                raise ValueError(str(exc)) from exc
+        return sol.M, sol.condition, sol.solver
     M = np.asarray(p.M_tilde, float)
     if check:
         check_spd("M_tilde", M)
         check_lmi(A_ref, M, name="M_tilde", lmi="LMI (33)")
     eig = np.linalg.eigvalsh(0.5 * (M + M.T))
-    return M, float(eig[-1] / eig[0]) if eig[0] > 0 else float("inf")
+    return M, float(eig[-1] / eig[0]) if eig[0] > 0 else float("inf"), "parameter"
 
 
 def build_output_design(
@@ -192,11 +201,11 @@ def build_output_design(
     P_tr = lyapunov(A_tr, Q_tr) if max_real_eig(A_tr) < 0 else np.zeros_like(A_tr)
     K_e, res_e = matching_gain(B_t, A_tr - A_ref)
     if pp:
-        M, cond = _constraint_matrix(p, A_ref, check)
+        M, cond, origin = _constraint_matrix(p, A_ref, check)
         if check:
             check_initial_gain(c.K_g0_scale * K_e, K_e, c.K_g0_scale, "III.2")
     else:
-        M, cond = np.eye(9), 1.0
+        M, cond, origin = np.eye(9), 1.0, "unused"
     return OutputTrackingDesign(
         A_p=A_p,
         B_p=B_p,
@@ -225,4 +234,5 @@ def build_output_design(
         re_max_achieved=max_real_eig(A_ref + B_t @ K_e.T),
         x_trim=np.asarray(model.x_trim, float),
         theta_reference=model.theta_reference,
+        M_origin=origin,
     )

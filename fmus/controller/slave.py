@@ -80,7 +80,8 @@ class MRACController(PortSlave):
             f"{params.output_sign!r}, design_model = {params.extended.design_model!r}{extension}: residuals of (11) "
             f"{r['residual_riccati']:.2g}, (17) "
             f"{r['residual_lyapunov_y']:.2g}, (37) {r['residual_lyapunov_transient']:.2g}; M~ "
-            f"({params.M_tilde_source}): max eig of A~_ref^T M~ + M~ A~_ref = {r['lmi_max']:.3g}, condition "
+            f"({params.M_tilde_source}: {ctrl.design.M_origin}): max eig of A~_ref^T M~ + M~ A~_ref = "
+            f"{r['lmi_max']:.3g}, condition "
             f"{r['M_condition']:.4g}",
             Fmi2Status.ok,
         )

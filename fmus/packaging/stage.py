@@ -53,7 +53,7 @@ def source_files(spec: FmuSpec, root: Path = FMUS_ROOT) -> list[tuple[str, Path]
     for sub in (*SHARED_PACKAGES, spec.package):
         folder = Path(root) / sub
         for path in sorted(folder.rglob("*")):
-            if path.is_file() and path.suffix in (".py", ".md", ".csv") and "__pycache__" not in path.parts:
+            if path.is_file() and path.suffix in (".py", ".md", ".csv", ".json") and "__pycache__" not in path.parts:
                 files.append((f"{sub}/{path.relative_to(folder).as_posix()}", path))
     return sorted(files)
 
