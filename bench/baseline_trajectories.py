@@ -11,6 +11,10 @@ the path (its own floor and in-process engine, end to end):
 - ``parts``: the plant's RK4 step (thrust and direct forces), the allocation (62)-(64), the reference
   trajectories and the estimated aerodynamics at fixed random inputs, whose arithmetic did not change.
 
+The output-tracking runs are given today's shipped M~ (fmus/controller/m_tilde.json) as the M_tilde[i,j]
+parameters: the commit solved the LMI (33) at initialization, whose optimal M~ is not unique and depends on
+the solver build (:mod:`fmus.controller.m_tilde_data`), so the baseline takes the M~ the presets now ship.
+
 It stores, per run, every recorded signal at every ``--every``-th step and at the last 20 steps (where a stopped
 run ends), with each signal's range (max - min over the whole run) and the run's length and stop reason; for
 ``parts``, every output. A few hundred kB.
@@ -47,7 +51,7 @@ import numpy as np
 from cosim import runner
 case = json.loads(sys.argv[1])
 run = runner.prepare(scenario=case["scenario"], law=case["law"], stop_time=case["stop"], step=case["step"],
-                     diagnostic=case["diagnostic"])
+                     diagnostic=case["diagnostic"], sets=case["sets"])
 if case["engine"] == "floor":
     from cosim.floor import run_floor
     res = run_floor(run.system, run.stop_time, run.step)
@@ -109,6 +113,18 @@ np.savez(sys.argv[1], **{k: np.array(v, dtype=float) for k, v in out.items()})
 """
 
 
+def shipped_m_tilde(preset: str = "reproduction") -> dict[str, str]:
+    """``--set`` assignments that give the controller the shipped M~ of ``preset``'s output-tracking design."""
+    sys.path.insert(0, str(ROOT))
+    from fmus.controller import m_tilde_data
+
+    (entry,) = [d for d in m_tilde_data.load() if preset in d.name.partition("/")[2].split("+")]
+    sets = {"controller.M_tilde_source": "parameter"}
+    for i, row in enumerate(entry.M, 1):
+        sets.update({f"controller.M_tilde[{i},{j}]": repr(float(v)) for j, v in enumerate(row, 1)})
+    return sets
+
+
 def child(tree: Path, code: str, *args: str) -> str:
     """Run ``code`` in a fresh process with ``tree`` first on the path; its stdout."""
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(tree)}
@@ -144,8 +160,16 @@ def main(argv: list[str] | None = None) -> int:
         tree = extract(args.commit, Path(tmp) / "tree")
         for name, (scenario, law, step, stop, engine, diagnostic, every) in RUNS.items():
             path = Path(tmp) / f"{name}.npz"
+            sets = shipped_m_tilde() if scenario == "output-tracking" else {}
             case = dict(
-                scenario=scenario, law=law, step=step, stop=stop, engine=engine, diagnostic=diagnostic, out=str(path)
+                scenario=scenario,
+                law=law,
+                step=step,
+                stop=stop,
+                engine=engine,
+                diagnostic=diagnostic,
+                out=str(path),
+                sets=sets,
             )
             status = json.loads(child(tree, RUN_CHILD, json.dumps(case)).strip().splitlines()[-1])
             data = np.load(path)
@@ -157,7 +181,8 @@ def main(argv: list[str] | None = None) -> int:
             for c in columns:
                 store[f"{name}/{c}"] = data[c][rows]
                 store[f"{name}/range/{c}"] = np.array(float(np.ptp(data[c])))
-            meta["runs"][name] = {"steps": n - 1, "columns": columns, **status, "case": case | {"out": None}}
+            case = case | {"out": None, "sets": "shipped M~" if sets else {}}
+            meta["runs"][name] = {"steps": n - 1, "columns": columns, **status, "case": case}
         parts = Path(tmp) / "parts.npz"
         child(tree, PARTS_CHILD, str(parts), str(SEED))
         for k, v in np.load(parts).items():
