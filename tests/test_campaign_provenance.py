@@ -29,7 +29,7 @@ from cosim.campaign import execute
 from cosim.campaign.execute import build_tasks, run_campaign
 from cosim.campaign.guard import worker_identity
 from cosim.campaign.spec import load_spec
-from cosim.campaign.store import MANIFEST, RESULTS, TASKS, task_filename
+from cosim.campaign.store import MANIFEST, RESULTS, TASKS, CampaignStore, task_filename
 from cosim.campaign.tasks import run_task
 from cosim.cli import main
 from cosim.core.errors import TailsitterError
@@ -126,7 +126,7 @@ def test_a_worker_of_other_code_is_refused_on_first_contact(
         f"tailsitter: error: worker {changed} runs code {code_digest(changed_tree)} (client: {code_digest()}): "
         "refused, nothing ran"
     )
-    assert list((out / TASKS).iterdir()) == [] and not (out / RESULTS).exists()
+    assert not out.exists()  # nothing written: the same command runs once the workers match
 
 
 def test_a_row_of_a_worker_that_joined_later_is_refused_and_the_rows_computed_before_are_kept(
@@ -156,6 +156,56 @@ def test_a_row_of_a_worker_that_joined_later_is_refused_and_the_rows_computed_be
         assert kept["code_digest"] == code_digest() and _row(kept) == _row(run_task(tasks[name]).row)
     info = json.loads((out / MANIFEST).read_text())
     assert info["code_digests"] == ([code_digest()] if files else [])
+
+
+class _Future:
+    """What :func:`cosim.campaign.execute._collect` uses of a Dask future."""
+
+    def __init__(self, key: str, result: object, status: str = "finished") -> None:
+        self.key, self._result, self.status = key, result, status
+
+    def result(self) -> object:
+        return self._result
+
+
+class _Client:
+    def __init__(self) -> None:
+        self.cancelled: list[str] = []
+
+    def cancel(self, futures: list[_Future]) -> None:
+        self.cancelled += [f.key for f in futures]
+
+    def who_has(self, futures: list[_Future]) -> dict[str, tuple[str, ...]]:
+        return {f.key: ("tcp://10.0.0.9:4000",) for f in futures}
+
+
+def test_a_refused_row_stops_the_campaign_after_the_rows_already_computed_are_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Results A (this code), B (other code) arrive in that order; C (this code) and D (other code) are finished but
+    not yet handed over, E still runs: A and C are written, B and D are not, E is cancelled."""
+    import distributed
+
+    spec = load_spec(_spec_file(tmp_path))
+    store = CampaignStore(tmp_path / "out", spec)
+    store.open(False, SPEC)
+    tasks = build_tasks(spec)[:5]
+    results = [run_task(t) for t in tasks]
+    for i in (1, 3):
+        results[i].row["code_digest"] = "0" * 16
+    futures = [_Future(k, r) for k, r in zip("ABCDE", results, strict=True)]
+    futures[4].status = "pending"
+    names = {f.key: task_filename(*t.key).removesuffix(".parquet") for f, t in zip(futures, tasks, strict=True)}
+    monkeypatch.setattr(distributed, "as_completed", lambda fs: iter(fs[:2]))
+    client, summary = _Client(), execute.CampaignRun(total=N_TASKS, skipped=0)
+    with pytest.raises(TailsitterError) as exc:
+        execute._collect(client, futures, names, store, summary, code_digest(), None)
+    assert str(exc.value).startswith(
+        f"task {names['B']} ran code {'0' * 16} on worker tcp://10.0.0.9:4000 (client: {code_digest()}): row refused, "
+        f"campaign stopped; 2 of {N_TASKS} rows are in {store.tasks_dir}"
+    )
+    assert {p.name for p in store.tasks_dir.glob("*.parquet")} == {f"{names[k]}.parquet" for k in "AC"}
+    assert client.cancelled == ["E"] and summary.ran == 2
 
 
 LOOP = """

@@ -23,7 +23,7 @@ import logging
 import sys
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -187,18 +187,18 @@ def run_campaign(
     pending = [t for t in tasks if t.key not in store.done()]
     payload = fmu_bytes(pending, Path(fmu_dir)) if engine == "fmu" and pending else None
     files = {n.removesuffix(".fmu"): Path(fmu_dir) / n for n in payload} if payload else None
-    done = store.open(resume, spec_text, record(files), allow_code_change)
-    todo = [t for t in tasks if t.key not in done]
-    summary = CampaignRun(total=len(tasks), skipped=len(tasks) - len(todo))
     t0 = time.perf_counter()
-    if todo:
-        with dask_client(workers, scheduler) as client:
-            reports = client.run(worker_identity, on_error="return")  # type: ignore[attr-defined]
-            summary.worker_blas = {a: r.get("blas") if isinstance(r, dict) else None for a, r in reports.items()}
-            summary.workers = len(reports)
-            refusal = worker_refusal(reports, mine)
-            if refusal:
-                raise TailsitterError(refusal)
+    # the workers are asked first: a refused one leaves the folder as it was (nothing written)
+    with dask_client(workers, scheduler) if pending else nullcontext() as client:
+        reports = client.run(worker_identity, on_error="return") if client is not None else {}  # type: ignore[attr-defined]
+        refusal = worker_refusal(reports, mine)
+        if refusal:
+            raise TailsitterError(refusal)
+        done = store.open(resume, spec_text, record(files), allow_code_change)
+        todo = [t for t in tasks if t.key not in done]
+        summary = CampaignRun(total=len(tasks), skipped=len(tasks) - len(todo), workers=len(reports))
+        summary.worker_blas = {a: r.get("blas") if isinstance(r, dict) else None for a, r in reports.items()}
+        if todo and client is not None:
             fmus = client.scatter(payload, broadcast=True) if payload else None  # type: ignore[attr-defined]
             tag = spec.digest()[:10]
             keys = [f"campaign-{tag}-{t.sample_id}-{t.law}" for t in todo]
