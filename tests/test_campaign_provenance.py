@@ -226,7 +226,7 @@ for task in build_tasks(spec)[:n]:
 
 
 def test_resume_under_changed_code_refuses_and_with_the_option_the_rows_say_which_code(
-    tmp_path: Path, changed_tree: Path
+    tmp_path: Path, changed_tree: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """Half the campaign by the changed tree's store and run_task (a campaign stopped half-way), then the rest here."""
     path = _spec_file(tmp_path)
@@ -248,8 +248,10 @@ def test_resume_under_changed_code_refuses_and_with_the_option_the_rows_say_whic
     with pytest.raises(TailsitterError, match="--allow-code-change goes with --resume"):
         run_campaign(spec, SPEC, tmp_path / "new", workers=1, allow_code_change=True, progress=False)
 
-    summary = run_campaign(spec, SPEC, out, workers=1, resume=True, allow_code_change=True, progress=False)
-    assert (summary.skipped, summary.ran, summary.failed) == (half, N_TASKS - half, [])
+    argv = ["campaign", str(path), "--out", str(out), "--workers", "1", "--no-progress", "--resume"]
+    assert main([*argv, "--allow-code-change"]) == 0
+    printed = capsys.readouterr().out
+    assert f": {N_TASKS - half} run(s) on 1 worker(s) in " in printed and f"; {half} already done; " in printed
     rows = pd.read_parquet(out / RESULTS)
     tasks = build_tasks(spec)
     by_code = {(int(r.sample_id), r.law): r.code_digest for r in rows.itertuples()}
