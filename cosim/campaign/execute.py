@@ -26,7 +26,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from .guard import row_refusal, worker_identity, worker_refusal
 from .kernel import TailsitterError, fmu_build_hash, record, source_hashes
@@ -230,14 +230,6 @@ def _collect(
     from distributed import as_completed
 
     seen: set[str] = set()
-
-    def write(future: Any, result: TaskResult) -> None:
-        try:
-            store.write(result)
-            summary.ran += 1
-        except Exception as exc:  # noqa: BLE001 - one failed task must not lose the others
-            summary.failed.append(f"{future.key}: {type(exc).__name__}: {exc}")
-
     for future in as_completed(futures):
         seen.add(future.key)
         try:
@@ -245,24 +237,45 @@ def _collect(
         except Exception as exc:  # noqa: BLE001 - one failed task must not lose the others
             summary.failed.append(f"{future.key}: {type(exc).__name__}: {exc}")
         else:
-            refusal = row_refusal(names[future.key], result.row, code, _holder(client, future))
-            if refusal:
-                finished = [f for f in futures if f.key not in seen and f.status == "finished"]
-                client.cancel([f for f in futures if f.key not in seen and f.status != "finished"])
-                for f in finished:
-                    try:
-                        other = f.result()
-                    except Exception:  # noqa: BLE001, S112 - a failed task has no row to keep
-                        continue
-                    if row_refusal(names[f.key], other.row, code, None) is None:
-                        write(f, other)
-                raise TailsitterError(
-                    f"{refusal}: row refused, campaign stopped; {len(store.done())} of {summary.total} rows are in "
-                    f"{store.tasks_dir} (--resume finishes it once every worker runs the client's code)"
-                )
-            write(future, result)
+            if result.row.get("code_digest") != code:  # a worker of other code: its row is not written
+                refusal = row_refusal(names[future.key], result.row, code, _holder(client, future))
+                _stop(client, futures, seen, store, summary, code, refusal)
+            _write(store, summary, future.key, result)
         if bar is not None:
             bar.update(1)
+
+
+def _write(store: CampaignStore, summary: CampaignRun, key: str, result: TaskResult) -> None:
+    try:
+        store.write(result)
+        summary.ran += 1
+    except Exception as exc:  # noqa: BLE001 - one failed task must not lose the others
+        summary.failed.append(f"{key}: {type(exc).__name__}: {exc}")
+
+
+def _stop(
+    client: Any,
+    futures: list[Any],
+    seen: set[str],
+    store: CampaignStore,
+    summary: CampaignRun,
+    code: str,
+    refusal: str | None,
+) -> NoReturn:
+    """Write the results of this code already finished (not yet handed over), cancel the rest, raise ``refusal``."""
+    finished = [f for f in futures if f.key not in seen and f.status == "finished"]
+    client.cancel([f for f in futures if f.key not in seen and f.status != "finished"])
+    for f in finished:
+        try:
+            result = f.result()
+        except Exception:  # noqa: BLE001, S112 - a failed task has no row to keep
+            continue
+        if result.row.get("code_digest") == code:
+            _write(store, summary, f.key, result)
+    raise TailsitterError(
+        f"{refusal}: row refused, campaign stopped; {len(store.done())} of {summary.total} rows are in "
+        f"{store.tasks_dir} (--resume finishes it once every worker runs the client's code)"
+    )
 
 
 def _holder(client: Any, future: Any) -> str | None:
