@@ -11,9 +11,9 @@ the path (its own floor and in-process engine, end to end):
 - ``parts``: the plant's RK4 step (thrust and direct forces), the allocation (62)-(64), the reference
   trajectories and the estimated aerodynamics at fixed random inputs, whose arithmetic did not change.
 
-The output-tracking runs are given today's shipped M~ (fmus/controller/m_tilde.json) as the M_tilde[i,j]
+The output-tracking runs are given today's shipped M~ (fmus/controller/published_designs.json) as the M_tilde[i,j]
 parameters: the commit solved the LMI (33) at initialization, whose optimal M~ is not unique and depends on
-the solver build (:mod:`fmus.controller.m_tilde_data`), so the baseline takes the M~ the presets now ship.
+the solver build (:mod:`fmus.controller.published`), so the baseline takes the M~ the presets now ship.
 
 It stores, per run, every recorded signal at every ``--every``-th step and at the last 20 steps (where a stopped
 run ends), with each signal's range (max - min over the whole run) and the run's length and stop reason; for
@@ -116,9 +116,9 @@ np.savez(sys.argv[1], **{k: np.array(v, dtype=float) for k, v in out.items()})
 def shipped_m_tilde(preset: str = "reproduction") -> dict[str, str]:
     """``--set`` assignments that give the controller the shipped M~ of ``preset``'s output-tracking design."""
     sys.path.insert(0, str(ROOT))
-    from fmus.controller import m_tilde_data
+    from fmus.controller import published
 
-    (entry,) = [d for d in m_tilde_data.load() if preset in d.name.partition("/")[2].split("+")]
+    (entry,) = [d for d in published.load() if preset in d.name.partition("/")[2].split("+")]
     sets = {"controller.M_tilde_source": "parameter"}
     for i, row in enumerate(entry.M, 1):
         sets.update({f"controller.M_tilde[{i},{j}]": repr(float(v)) for j, v in enumerate(row, 1)})

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -74,6 +75,14 @@ def test_two_builds_with_different_shared_helpers_run_side_by_side(tmp_path: Pat
     assert z_euler == pytest.approx(g * t**2 / 2 - g * t * dt / 2, abs=1e-12)  # Euler's known defect
 
 
+def _locked(name: str) -> str:
+    """The version of ``name`` in requirements.lock."""
+    lock = (FMUS_ROOT.parent / "requirements.lock").read_text()
+    match = re.search(rf"^{re.escape(name)}==(\S+)", lock, re.MULTILINE)
+    assert match, f"{name} is not in requirements.lock"
+    return match.group(1)
+
+
 SCRIPT = textwrap.dedent(
     """
     import importlib.util, json, sys
@@ -87,6 +96,12 @@ SCRIPT = textwrap.dedent(
         name = path.rsplit("/", 1)[-1][:-4]
         r = simulate_fmu(path, stop_time=1.0, step_size=0.01, output_interval=0.01, start_values=start.get(name, {}))
         out[path] = {name: float(r[name][-1]) for name in r.dtype.names}
+    # an output-tracking law: its M~ must come from the shipped data, cvxpy is not there to solve (33)
+    out["cvxpy_importable"] = importlib.util.find_spec("cvxpy") is not None
+    ctrl = next(p for p in sys.argv[1:] if p.endswith("MRACController.fmu"))
+    r = simulate_fmu(ctrl, stop_time=0.1, step_size=0.01, output_interval=0.01,
+                     start_values={"law": "mrac-pp-output", "theta": 1.5707963267948966})
+    out["output_law"] = {"time": float(r["time"][-1]), "eMe": float(r["eMe"][-1]), "bound": float(r["eMe_bound"][-1])}
     print(json.dumps(out))
     """
 )
@@ -96,10 +111,11 @@ SCRIPT = textwrap.dedent(
 def test_fmus_run_in_a_fresh_venv_with_only_their_dependencies(fmu_dir: Path, tmp_path: Path) -> None:
     """A venv with only fmpy, pythonfmu, numpy and scipy (the project not installed) runs every FMU alone."""
     env_dir = tmp_path / "venv"
+    LOCKED = [f"{n}=={_locked(n)}" for n in ("fmpy", "pythonfmu", "numpy", "scipy")]
     venv.EnvBuilder(with_pip=True).create(env_dir)
     python = env_dir / "bin" / "python"
     pip = subprocess.run(
-        [str(python), "-m", "pip", "install", "-q", "fmpy==0.3.32", "pythonfmu==0.7.0", "numpy", "scipy"],
+        [str(python), "-m", "pip", "install", "-q", *LOCKED],
         capture_output=True,
         text=True,
     )
@@ -113,6 +129,9 @@ def test_fmus_run_in_a_fresh_venv_with_only_their_dependencies(fmu_dir: Path, tm
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     assert out.pop("fmus_importable") is False
     assert out.pop("cosim_importable") is False
+    assert out.pop("cvxpy_importable") is False
+    output_law = out.pop("output_law")  # initialized without cvxpy (the shipped M~), and ran inside its bound
+    assert output_law["time"] == pytest.approx(0.1) and 0.0 < output_law["eMe"] < output_law["bound"]
     plant = out[str(fmu_dir / "QuadBiplane.fmu")]
     assert abs(plant["z"]) < 1e-9 and abs(plant["theta"] - np.pi / 2) < 1e-12  # hovers on its start thrusts
     reference = out[str(fmu_dir / "Reference.fmu")]

@@ -69,7 +69,7 @@ def test_lmi_33_solution_is_verified_and_of_smallest_condition(design) -> None:
     """The shipped M~ satisfies (33) and M~ >= I, and the dual certificate shipped with it proves that no
     M~ >= I satisfying (33) has a condition number below 1 - 1e-5 of its own: optimality by a residual
     of duality that no solver status can break."""
-    from fmus.controller import m_tilde_data
+    from fmus.controller import published
 
     M = design.M
     assert design.M_origin == "shipped:output-tracking/literal+reproduction"
@@ -78,7 +78,7 @@ def test_lmi_33_solution_is_verified_and_of_smallest_condition(design) -> None:
     assert eig[0] >= 1.0 - 1e-9  # the normalization M~ >= I
     assert lmi_max_eig(design.A_ref, M) <= -0.5e-6  # (33) holds, strictly by the margin
     assert design.M_condition == pytest.approx(eig[-1] / eig[0], rel=1e-12)
-    entry = m_tilde_data.find(design.A_ref)
+    entry = published.find(design.A_ref)
     bound = _certified_bound(design.A_ref, entry.Z1, entry.Z3)
     assert bound <= design.M_condition <= bound * (1.0 + 1e-5)
     assert design.M_condition == pytest.approx(389.5393512, rel=1e-9)  # docs/output-tracking.md
@@ -101,20 +101,34 @@ def test_shipped_m_tilde_refuses_what_fails_its_checks(design) -> None:
     """A shipped entry that does not verify against the design's A~_ref is refused, naming the check."""
     from dataclasses import replace
 
-    from fmus.controller import m_tilde_data
+    from fmus.controller import published
 
-    entry = m_tilde_data.find(design.A_ref)
-    extended = next(d for d in m_tilde_data.load() if d.name.endswith("extended"))
+    entry = published.find(design.A_ref)
+    extended = next(d for d in published.load() if d.name.endswith("extended"))
     cases = {
-        "smallest eigenvalue of M~": replace(entry, M=0.5 * entry.M),
+        "smallest eigenvalue of M~": replace(entry, matrices={**entry.matrices, "M": 0.5 * entry.M}),
         "not dual feasible": replace(entry, Z1=extended.Z1, Z3=extended.Z3),
         "exceeds the certified lower bound": replace(entry, Z1=entry.Z1 + 1e-3 * np.eye(9)),  # feasible, weak
-        "not symmetric": replace(entry, M=entry.M + np.triu(np.full((9, 9), 1e-12), 1)),
+        "not symmetric": replace(entry, matrices={**entry.matrices, "M": entry.M + np.triu(np.full((9, 9), 1e-12), 1)}),
     }
     for text, bad in cases.items():
         with pytest.raises(ValueError, match=re.escape(text)):
-            m_tilde_data.shipped_solution(design.A_ref, (bad,))
-    assert m_tilde_data.shipped_solution(design.A_ref + 1e-3, (entry,)) is None  # another design: no match
+            published.shipped_solution(design.A_ref, (bad,))
+    assert published.shipped_solution(design.A_ref + 1e-3, (entry,)) is None  # another design: no match
+
+
+def test_a_published_design_takes_the_shipped_bits_of_every_solved_matrix(design) -> None:
+    """Each solved matrix of the paper's design is the shipped one (same bits on every machine), and each is
+    the solution of its equation: the shipped data cannot smuggle in another design."""
+    from fmus.controller import published
+
+    entry = published.find(design.A_ref)
+    for name in published.SOLVED:
+        assert getattr(design, name) is entry.matrices[name], name
+    assert design.residual_riccati < 1e-10 and design.residual_lyapunov_y < 1e-10
+    assert design.residual_lyapunov_transient < 1e-10
+    changed = build_output_design(OutputParams.from_values({"Q_LQR[1]": 3.3e3}))  # another design: computed
+    assert not any(getattr(changed, n) is entry.matrices[n] for n in ("P_LQR", "K_LQR", "A_ref", "P_y"))
 
 
 def test_the_shipped_designs_need_no_cvxpy(monkeypatch) -> None:

@@ -18,7 +18,7 @@ Z2 = Z1 - (A Z3 + Z3 A^T) >= 0, weak duality gives
 
 for every feasible (M~, t), so a feasible M~ whose condition number is within ``gap`` of that bound is optimal
 to ``gap``. The optimal t* is unique, the optimal M~ is not (a face of solutions): two solvers, or two builds
-of one, return different M~ of the same t*. The presets therefore ship their M~ (:mod:`.m_tilde_data`).
+of one, return different M~ of the same t*. The published designs therefore ship their M~ (:mod:`.published`).
 
 cvxpy with Clarabel (both from PyPI) is imported when a solve is asked for; without them :func:`solve_lmi`
 raises ImportError with what to install, never a silent fallback.

@@ -4,8 +4,10 @@
 - Riccati equation (11) for P_LQR, the baseline gain K_LQR = R^-1 B~^T P_LQR, A~_ref = A~ - B~ K_LQR;
 - Lyapunov equations (17) for P_y and (37) for P~_transient;
 - matching condition (36) by least squares (no exact solution exists for the paper's matrices, DESIGN 2);
-- M~ from the LMI (33): shipped for the published designs (:mod:`.m_tilde_data`), else solved (:mod:`.lmi`);
-  or from parameters; verified in every case.
+- M~ from the LMI (33): shipped for the published designs, else solved (:mod:`.lmi`); or from parameters;
+  verified in every case;
+- every solved matrix of a published design replaced by its shipped bits when it is that matrix up to
+  round-off (:mod:`.published`), so that a published design is the same on every machine.
 
 Every check raises ``ValueError("<variable> = <value> ...: <what is required>")``; the matching residual of
 (36) is reported, not refused (Thm III.2's guarantee then rests on simulation, not on the theorem).
@@ -34,8 +36,8 @@ from .design import (
     plant_matrices,
 )
 from .lmi import solve_lmi
-from .m_tilde_data import shipped_solution
 from .output_parameters import OutputParams
+from .published import canonicalizer, shipped_solution
 
 #: Rows of x_p = [theta, thetadot, x_A, z_A, xdot_A, zdot_A] that make up y = [theta, x_A, z_A] (Sec IV.E).
 OUTPUT_ROWS = (0, 2, 3)
@@ -136,13 +138,15 @@ class OutputTrackingDesign:
         return {k: float(getattr(self, k)) for k in keys.split()}
 
 
-def _constraint_matrix(p: OutputParams, A_ref: np.ndarray, check: bool) -> tuple[np.ndarray, float, str]:
+def _constraint_matrix(
+    p: OutputParams, A_ref: np.ndarray, check: bool, shipped: object = None
+) -> tuple[np.ndarray, float, str]:
     """M~ from the LMI (33) or the M_tilde parameters: (M~, condition number, where it came from), verified.
 
     'lmi': the shipped M~ of a published design (same bits everywhere), else a solve; 'parameter': M_tilde.
     """
     if p.M_tilde_source == "lmi":
-        sol = shipped_solution(A_ref)
+        sol = shipped_solution(A_ref, () if shipped is None else (shipped,))
         if sol is None:
             try:
                 sol = solve_lmi(A_ref)
@@ -185,23 +189,28 @@ def build_output_design(
         P = riccati(A_t, B_t, Q, R)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise ValueError(f"Q_LQR, R_LQR, D_p: the Riccati equation (11) has no stabilizing solution ({exc})") from exc
-    K_lqr = np.linalg.solve(R, B_t.T @ P)
-    A_ref = A_t - B_t @ K_lqr
-    C_ref = np.hstack((np.zeros((3, 3)), C_p)) - D_p @ K_lqr
+    published, canon = canonicalizer(P)
+    P = canon("P_LQR", P)
+    K_lqr = canon("K_LQR", np.linalg.solve(R, B_t.T @ P))
+    A_ref = canon("A_ref", A_t - B_t @ K_lqr)
+    C_ref = canon("C_ref", np.hstack((np.zeros((3, 3)), C_p)) - D_p @ K_lqr)
     if check:
         check_hurwitz("A~_ref", A_ref)
     Q_y = np.diag(p.Q_y)
-    P_y = lyapunov(A_ref, Q_y)
+    P_y = canon("P_y", lyapunov(A_ref, Q_y))
     A_tr = np.asarray(p.A_tilde_transient, float) if transient is None else transient(A_t, B_t, K_lqr, A_ref)
+    A_tr = canon("A_transient", A_tr)
     Q_tr = np.diag(p.Q_tilde_transient)
     pp = p.pp
     if check and pp:
         check_hurwitz("A_tilde_transient", A_tr)
         check_rate(A_tr, A_ref, ("A_tilde_transient", "A~_ref"), "III.2")
-    P_tr = lyapunov(A_tr, Q_tr) if max_real_eig(A_tr) < 0 else np.zeros_like(A_tr)
+    P_tr = canon("P_transient", lyapunov(A_tr, Q_tr) if max_real_eig(A_tr) < 0 else np.zeros_like(A_tr))
     K_e, res_e = matching_gain(B_t, A_tr - A_ref)
+    K_e = canon("K_e", K_e)
     if pp:
-        M, cond, origin = _constraint_matrix(p, A_ref, check)
+        own = published if published is not None and A_ref is published.A_ref else None
+        M, cond, origin = _constraint_matrix(p, A_ref, check, own)
         if check:
             check_initial_gain(c.K_g0_scale * K_e, K_e, c.K_g0_scale, "III.2")
     else:

@@ -1,10 +1,11 @@
-"""Regenerate fmus/controller/m_tilde.json: the shipped M~ of every published output-tracking design.
+"""Regenerate fmus/controller/published_designs.json: the solved matrices of every published V.B design.
 
-``python scripts/m_tilde.py [--check]`` builds the controller design of each preset of the output-tracking
-scenario (the presets' controller parameters, as ``tailsitter simulate`` sets them), solves the LMI (33) for
-each distinct A~_ref with Clarabel (:func:`fmus.controller.lmi.solve_lmi`, optimality certified by the dual
-bound), and writes M~ with its certificate and the versions that made it. ``--check`` writes nothing: it
-verifies every shipped entry against today's designs and says which preset uses which entry.
+``python scripts/published_designs.py [--check]`` builds the controller design of each preset of the
+output-tracking scenario (the presets' controller parameters, as ``tailsitter simulate`` sets them) on this
+machine, without the shipped data, solves the LMI (33) for each distinct design with Clarabel
+(:func:`fmus.controller.lmi.solve_lmi`, optimality certified by the dual bound), and writes its Riccati,
+Lyapunov and matching results, M~ with its certificate and the versions that made them. ``--check`` writes
+nothing: it verifies the shipped file against today's designs and says which preset uses which entry.
 
 Regenerating changes the V.B trajectories (another point of the optimal face): rerun the V.B baselines
 (``python bench/baseline_trajectories.py``) and the numbers in docs/output-tracking*.md after it.
@@ -22,7 +23,7 @@ sys.path.insert(0, str(ROOT))
 
 from cosim import runner  # noqa: E402
 from cosim.paper import PRESETS  # noqa: E402
-from fmus.controller import m_tilde_data  # noqa: E402
+from fmus.controller import published  # noqa: E402
 from fmus.controller.extended_design import build_design  # noqa: E402
 from fmus.controller.lmi import solve_lmi  # noqa: E402
 from fmus.controller.output_parameters import OutputParams  # noqa: E402
@@ -30,14 +31,18 @@ from fmus.controller.output_parameters import OutputParams  # noqa: E402
 SCENARIO, LAW = "output-tracking", "mrac-pp-output"
 
 
-def designs() -> dict[str, object]:
-    """Preset name -> the controller design of the output-tracking scenario under that preset (unverified M~)."""
+def designs(shipped: bool = False) -> dict[str, object]:
+    """Preset name -> the output-tracking design under that preset (unverified M~), computed here unless
+    ``shipped`` (then with the shipped matrices where they are the computed ones up to round-off)."""
+    saved = published.SHIPPED
+    published.SHIPPED = saved if shipped else ()
     out = {}
     for preset in PRESETS:
         run = runner.prepare(scenario=SCENARIO, law=LAW, preset=preset)
         values = dict(run.system.parameters["controller"], M_tilde_source="parameter")
         params = OutputParams.from_values(values)
         out[preset] = build_design(params, check=False)
+    published.SHIPPED = saved
     return out
 
 
@@ -45,13 +50,13 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--check", action="store_true", help="verify the shipped file against today's designs")
     args = p.parse_args(argv)
-    found = designs()
+    found = designs(shipped=args.check)
     if args.check:
-        shipped = m_tilde_data.load()
+        shipped = published.load()
         bad = 0
         for preset, d in found.items():
             try:
-                sol = m_tilde_data.shipped_solution(d.A_ref, shipped)
+                sol = published.shipped_solution(d.A_ref, shipped)
             except ValueError as exc:
                 print(f"{preset}: {exc}")
                 bad += 1
@@ -65,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     groups: list[tuple[list[str], object]] = []  # presets sharing one A~_ref, and that design
     for preset, d in found.items():
         for presets, first in groups:
-            if m_tilde_data.ShippedDesign("", first.A_ref, first.A_ref, first.A_ref, first.A_ref, {}).matches(d.A_ref):
+            if published.close(d.A_ref, first.A_ref):
                 presets.append(preset)
                 break
         else:
@@ -74,10 +79,10 @@ def main(argv: list[str] | None = None) -> int:
     for presets, d in groups:
         sol = solve_lmi(d.A_ref)
         name = f"{SCENARIO}/{'+'.join(presets)}"
-        entries.append(m_tilde_data.entry(name, d.A_ref, sol, made_with))
+        entries.append(published.entry(name, d, sol, made_with))
         print(f"{name}: condition {sol.condition:.10g}, lower bound {sol.lower_bound:.10g}, gap {sol.gap:.2g}")
-    m_tilde_data.DATA.write_text(m_tilde_data.dumps(entries))
-    print(f"wrote {m_tilde_data.DATA.relative_to(ROOT)} ({len(entries)} designs)")
+    published.DATA.write_text(published.dumps(entries))
+    print(f"wrote {published.DATA.relative_to(ROOT)} ({len(entries)} designs)")
     return 0
 
 
