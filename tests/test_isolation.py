@@ -7,7 +7,6 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 import textwrap
 import venv
 from pathlib import Path
@@ -75,6 +74,13 @@ def test_two_builds_with_different_shared_helpers_run_side_by_side(tmp_path: Pat
     assert z_euler == pytest.approx(g * t**2 / 2 - g * t * dt / 2, abs=1e-12)  # Euler's known defect
 
 
+#: What pip prints when it cannot reach an index (offline machine), as opposed to a real install failure.
+OFFLINE = re.compile(
+    r"Failed to establish a new connection|Network is unreachable|Temporary failure in name resolution|"
+    r"No matching distribution found|Could not find a version that satisfies"
+)
+
+
 def _locked(name: str) -> str:
     """The version of ``name`` in requirements.lock."""
     lock = (FMUS_ROOT.parent / "requirements.lock").read_text()
@@ -119,6 +125,8 @@ def test_fmus_run_in_a_fresh_venv_with_only_their_dependencies(fmu_dir: Path, tm
         capture_output=True,
         text=True,
     )
+    if pip.returncode and OFFLINE.search(pip.stderr):
+        pytest.skip(f"the package index is unreachable (this test installs {' '.join(LOCKED)}): {pip.stderr[-300:]}")
     assert pip.returncode == 0, pip.stderr[-2000:]
     paths = [str(fmu_dir / f"{s.model_identifier}.fmu") for s in CATALOG]
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
@@ -138,4 +146,3 @@ def test_fmus_run_in_a_fresh_venv_with_only_their_dependencies(fmu_dir: Path, tm
     assert reference["z_user"] == pytest.approx(-0.4)  # (65) at t = 1 s
     assert set(out) == set(paths)
     assert all(row["time"] == pytest.approx(1.0) for row in out.values())  # every FMU ran the whole second
-    assert sys.executable  # the test itself ran under the project's interpreter
