@@ -5,9 +5,12 @@ from __future__ import annotations
 import html
 import shutil
 import tempfile
+import uuid
 import zipfile
+from importlib import metadata
 from pathlib import Path
 
+import pythonfmu
 from pythonfmu import FmuBuilder
 
 from ..common.ports import Port
@@ -21,6 +24,32 @@ class BuildError(RuntimeError):
     """An FMU could not be built or does not validate."""
 
 
+#: Namespace of the GUIDs: uuid5(GUID_NAMESPACE, "<model identifier>/<build hash>").
+GUID_NAMESPACE = uuid.UUID("5b0e7a52-6d1c-4b7e-9a43-2f6f0f7c2d11")
+LICENSE = FMUS_ROOT.parent / "LICENSE"
+
+
+def project_version() -> str:
+    """The installed project's version, for the FMUs' ``version`` and ``generationTool``."""
+    try:
+        return metadata.version("tailsitter-mrac")
+    except metadata.PackageNotFoundError:
+        return "0+unknown"
+
+
+def identity(spec: FmuSpec, digest: str) -> dict[str, str]:
+    """The identity attributes of an FMU built from sources of hash ``digest`` (FMI 2.0 section 2.2.1)."""
+    version = project_version()
+    return {
+        "guid": "{" + str(uuid.uuid5(GUID_NAMESPACE, f"{spec.model_identifier}/{digest}")) + "}",
+        "version": version,
+        "author": "the tailsitter-mrac developers",
+        "copyright": "Copyright (c) 2026 the tailsitter-mrac developers",
+        "license": "MIT License (documentation/licenses/LICENSE.txt)",
+        "generationTool": f"tailsitter-mrac {version} (PythonFMU {pythonfmu.__version__})",
+    }
+
+
 def _documentation(spec: FmuSpec, folder: Path, root: Path) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     readme = root / spec.package / "README.md"
@@ -30,6 +59,9 @@ def _documentation(spec: FmuSpec, folder: Path, root: Path) -> Path:
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{spec.model_identifier}</title></head>"
         f"<body><pre>{html.escape(text)}</pre></body></html>\n"
     )
+    if LICENSE.exists():
+        (folder / "licenses").mkdir(exist_ok=True)
+        shutil.copy2(LICENSE, folder / "licenses" / "LICENSE.txt")
     return folder
 
 
@@ -67,13 +99,15 @@ def build_fmu(
             canGetAndSetFMUstate="true",
             canSerializeFMUstate="true",
         )
+        digest = sources_digest(spec, root)
         with zipfile.ZipFile(raw) as src:
             xml = model_description.complete(
                 src.read("modelDescription.xml"),
                 ports,
-                f"{spec.description} (tailsitter-mrac build {sources_digest(spec, root)})",
+                f"{spec.description} (tailsitter-mrac build {digest})",
                 spec.stop_time,
                 spec.step_size,
+                identity(spec, digest),
             )
             linux = f"binaries/linux64/{spec.model_identifier}.so"
             partial = tmp_path / "completed.fmu"

@@ -11,7 +11,12 @@ declarations (:mod:`fmus.common.ports`):
   output depends on directly; ``""`` for none, as for the plant);
 - ``InitialUnknowns``: every output (outputs are ``initial="calculated"``),
   depending on its direct inputs and on the parameters;
-- the model description and the default experiment.
+- the model description and the default experiment;
+- the FMU's identity (FMI 2.0 section 2.2.1): a GUID derived from the build hash (the same sources give the
+  same GUID; pythonfmu writes a fresh uuid1, which embeds the build host's MAC address), version, author,
+  copyright, license and a generationTool that names this project;
+- every Real start value as Python's repr of the double, which C's strtod and Python's float() read back
+  to the same double (pythonfmu writes 16 significant digits: +-1.797693134862316e+308 reads as +-inf).
 """
 
 from __future__ import annotations
@@ -76,10 +81,23 @@ def _unit_definitions(units: list[str]) -> ET.Element:
     return node
 
 
-def complete(xml_text: bytes | str, ports: tuple[Port, ...], description: str, stop_time: float, step: float) -> bytes:
-    """Return the completed model description for a model declared by ``ports``."""
+def complete(
+    xml_text: bytes | str,
+    ports: tuple[Port, ...],
+    description: str,
+    stop_time: float,
+    step: float,
+    identity: dict[str, str] | None = None,
+) -> bytes:
+    """Return the completed model description for a model declared by ``ports``.
+
+    ``identity`` sets attributes of ``fmiModelDescription`` (guid, version, author, copyright, license,
+    generationTool).
+    """
     root = ET.fromstring(xml_text)
     root.set("description", description)
+    for key, value in (identity or {}).items():
+        root.set(key, value)
     variables = root.find("ModelVariables")
     if variables is None:
         raise ValueError("modelDescription.xml has no ModelVariables")
@@ -97,6 +115,8 @@ def complete(xml_text: bytes | str, ports: tuple[Port, ...], description: str, s
             if not port.unit:
                 raise ValueError(f"Real port {port.name} has no unit")
             sv[0].set("unit", port.unit)
+            if port.causality != OUTPUT:
+                sv[0].set("start", repr(float(port.start)))
             for attr, bound in (("min", port.low), ("max", port.high)):
                 if bound is not None and math.isfinite(bound):
                     sv[0].set(attr, repr(float(bound)))

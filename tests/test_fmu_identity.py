@@ -1,0 +1,78 @@
+"""What a third-party tool reads first: identity attributes, and start values that parse and are accepted."""
+
+from __future__ import annotations
+
+import math
+import uuid
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from fmus.packaging import CATALOG, build_fmu, find
+from fmus.packaging.build import GUID_NAMESPACE, project_version
+from fmus.packaging.stage import sources_digest
+
+
+def _root(path: Path) -> ET.Element:
+    with zipfile.ZipFile(path) as z:
+        return ET.fromstring(z.read("modelDescription.xml"))
+
+
+@pytest.mark.parametrize("spec", CATALOG, ids=lambda s: s.model_identifier)
+def test_every_real_start_value_reads_back_to_the_models_default(fmu_dir: Path, spec) -> None:
+    """strtod and float() of each written start give a finite double equal to the port's default."""
+    root = _root(fmu_dir / f"{spec.model_identifier}.fmu")
+    ports = {p.name: p for p in spec.ports()}
+    checked = 0
+    for sv in root.iter("ScalarVariable"):
+        real = sv.find("Real")
+        if real is None or real.get("start") is None:
+            continue
+        value = float(real.get("start"))
+        assert math.isfinite(value), (sv.get("name"), real.get("start"))
+        assert value == float(ports[sv.get("name")].start), sv.get("name")
+        checked += 1
+    assert checked == sum(1 for p in ports.values() if p.kind == "Real" and p.causality != "output")
+
+
+@pytest.mark.parametrize("spec", CATALOG, ids=lambda s: s.model_identifier)
+def test_setting_every_start_value_from_the_xml_is_accepted(fmu_dir: Path, spec, tmp_path: Path) -> None:
+    """A tool that applies the XML's start values (fmi2SetReal of each) initializes the FMU without error."""
+    path = fmu_dir / f"{spec.model_identifier}.fmu"
+    md = read_model_description(str(path))
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=extract(str(path), unzipdir=str(tmp_path / "x")),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="starts",
+    )
+    fmu.instantiate()
+    try:
+        reals = [v for v in md.modelVariables if v.type == "Real" and v.start is not None]
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setReal([v.valueReference for v in reals], [float(v.start) for v in reals])
+        fmu.exitInitializationMode()
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+
+
+def test_identity_attributes_name_the_project_and_the_guid_follows_the_sources(fmu_dir: Path, tmp_path: Path) -> None:
+    for spec in CATALOG:
+        root = _root(fmu_dir / f"{spec.model_identifier}.fmu")
+        digest = sources_digest(spec)
+        assert root.get("guid") == "{" + str(uuid.uuid5(GUID_NAMESPACE, f"{spec.model_identifier}/{digest}")) + "}"
+        assert root.get("version") == project_version()
+        assert root.get("generationTool").startswith(f"tailsitter-mrac {project_version()} (PythonFMU ")
+        assert "tailsitter-mrac" in root.get("author") and "Copyright" in root.get("copyright")
+        assert root.get("license").startswith("MIT")
+        with zipfile.ZipFile(fmu_dir / f"{spec.model_identifier}.fmu") as z:
+            assert "MIT License" in z.read("documentation/licenses/LICENSE.txt").decode()
+    # the same sources built again: the same GUID (pythonfmu's uuid1 differed at every build)
+    again = build_fmu(find("Motors"), tmp_path)
+    assert _root(again).get("guid") == _root(fmu_dir / "Motors.fmu").get("guid")
