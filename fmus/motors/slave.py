@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from pythonfmu.enums import Fmi2Status
+
 from ..common.slave import PortSlave
-from .lag import Motor, MotorSpec
+from .lag import STEP_MEAN, Motor, MotorSpec
 from .ports import PAIRS, PORTS
 
 
@@ -23,6 +25,7 @@ class Motors(PortSlave):
             output=str(v["output"]),
         )
         self.motors = tuple(Motor(spec) for _ in PAIRS)
+        self._step_warned = False
 
     def evaluate(self) -> None:
         v = self.values
@@ -31,5 +34,13 @@ class Motors(PortSlave):
 
     def advance(self, t: float, h: float) -> None:
         v = self.values
+        used = self.motors[0].h  # the step length the 'step-mean' output of t was computed for
+        if self.motors[0].spec.output == STEP_MEAN and used is not None and h != used and not self._step_warned:
+            self._step_warned = True  # once per instance: the flag canHandleVariableCommunicationStepSize is false
+            self.log(
+                f"Motors: t = {t:g} s: a step of {h:g} s after one of {used:g} s: output = 'step-mean' gave the mean "
+                f"over {used:g} s (it needs a fixed communication step); output = 'state' is exact for any step",
+                Fmi2Status.warning,
+            )
         for name, motor in zip(PAIRS, self.motors, strict=True):
             motor.step(float(v[f"{name}_cmd"]), h)  # type: ignore[arg-type]

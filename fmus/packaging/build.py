@@ -98,6 +98,7 @@ def build_fmu(
             needsExecutionTool="false",
             canGetAndSetFMUstate="true",
             canSerializeFMUstate="true",
+            canHandleVariableCommunicationStepSize="true" if spec.variable_step else "false",
         )
         digest = sources_digest(spec, root)
         with zipfile.ZipFile(raw) as src:

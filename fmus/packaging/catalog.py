@@ -17,6 +17,8 @@ class FmuSpec:
         package: Sub-package of :mod:`fmus` holding the model (``plant``, ``controller``...).
         description: One line for ``modelDescription.xml``.
         stop_time, step_size: Default experiment written into the model description.
+        variable_step: ``canHandleVariableCommunicationStepSize`` (FMI 2.0 section 4.3.1): False for a model
+            whose default output needs the length of the coming step in advance.
     """
 
     model_identifier: str
@@ -24,6 +26,7 @@ class FmuSpec:
     description: str
     stop_time: float = 50.0
     step_size: float = 0.01
+    variable_step: bool = True
 
     def ports(self) -> tuple[Port, ...]:
         """The port declarations of the model (``fmus.<package>.ports.PORTS``)."""
@@ -45,7 +48,12 @@ CATALOG: tuple[FmuSpec, ...] = (
     ),
     FmuSpec("Wind", "wind", "Steady wind, 1-cosine gust and Dryden turbulence (MIL-F-8785C) in the inertial frame"),
     FmuSpec("Sensors", "sensors", "Bias, seeded Gaussian noise and delay on the plant's measured outputs"),
-    FmuSpec("Motors", "motors", "Thrust saturation, rate limit and first-order lag of the two propeller pairs"),
+    FmuSpec(
+        "Motors",
+        "motors",
+        "Thrust saturation, rate limit and first-order lag of the two propeller pairs",
+        variable_step=False,  # output = 'step-mean' (the default) is the mean over a step of known length
+    ),
 )
 
 
