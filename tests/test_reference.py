@@ -282,3 +282,80 @@ def test_c1_reading_blends_with_constant_acceleration() -> None:
     assert state_tracking_c1(0.0).vz == pytest.approx(-0.4)  # the corner at t0 is kept, as (65) starts
     end = state_tracking_c1(50.0)
     assert (end.x, end.z, end.vx, end.vz, end.ax, end.az) == (110.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+# ------------------------------------------------------------- where a CSV path leads, what errors say
+TABLE = "time,x_user,z_user\n0,0,0\n10,5,-1\n"
+
+
+def test_a_relative_path_is_looked_up_in_the_resources_folder_only(tmp_path: Path, monkeypatch) -> None:  # noqa: ANN001
+    """The host's working directory holds traj.csv, the resources folder does not: the file is not read."""
+    cwd, res = tmp_path / "cwd", tmp_path / "res"
+    cwd.mkdir()
+    res.mkdir()
+    _write(cwd / "traj.csv", TABLE)
+    monkeypatch.chdir(cwd)
+    for call in (lambda: make_trajectory("traj.csv", [res]), lambda: make("traj.csv", resources=str(res))):
+        with pytest.raises(ValueError) as info:
+            call()
+        assert str(info.value).startswith(
+            f"trajectory = 'traj.csv' is neither a trajectory name nor a file in the FMU's resources folder ({res};"
+        )
+        assert "not in the working directory" in str(info.value)
+    with pytest.raises(ValueError, match=r"^trajectory = 'traj.csv' .* no resources folder"):
+        make_trajectory("traj.csv")  # in process, no resources: a relative path has nowhere to go
+    _write(res / "traj.csv", "time,x_user,z_user\n0,0,0\n10,50,-1\n")  # the resources' own file, another table
+    assert make_trajectory("traj.csv", [res])(10.0).x == 50.0
+    assert make_trajectory(str(cwd / "traj.csv"), [res])(10.0).x == 5.0  # an absolute path is used as given
+
+
+def test_a_relative_path_may_not_leave_the_resources_folder(tmp_path: Path) -> None:
+    res = tmp_path / "res"
+    (res / "sub").mkdir(parents=True)
+    _write(tmp_path / "outside.csv", TABLE)
+    _write(res / "inside.csv", TABLE)
+    (res / "link.csv").symlink_to(tmp_path / "outside.csv")
+    for spec in ("../outside.csv", "sub/../../outside.csv", "link.csv"):
+        with pytest.raises(ValueError) as info:
+            make_trajectory(spec, [res])
+        assert str(info.value).startswith(f"trajectory = {spec!r} leads out of the FMU's resources folder ({res})")
+    assert make_trajectory("sub/../inside.csv", [res])(10.0).x == 5.0  # a '..' that stays inside is fine
+    with pytest.raises(ValueError, match="a NUL character"):
+        make_trajectory("a\0.csv", [res])
+
+
+SECRET = "hunter2-7f3a"
+#: Files whose refusal must not quote them: a secret in a data cell, in header cells, in the time column.
+LEAKY = {
+    "not a number": f"time,x_user,z_user\n0,0,{SECRET}\n",
+    "missing column": f"time,x_user,{SECRET}\n0,0,0\n",
+    "repeated column": f"time,x_user,z_user,{SECRET},{SECRET}\n0,0,0,1,1\n",
+    "non-increasing time": "time,x_user,z_user\n86753.09,0,0\n86753.08,0,0\n",
+    "ragged row": f"time,x_user,z_user\n0,0,0,{SECRET}\n",
+    "not finite": "time,x_user,z_user\n0,0,-Infinity\n",
+}
+
+
+@pytest.mark.parametrize("case", [*LEAKY, "not UTF-8"])
+def test_a_refused_csv_file_is_named_never_quoted(case: str, tmp_path: Path) -> None:
+    path = tmp_path / "data.csv"
+    if case == "not UTF-8":
+        path.write_bytes(f"time,x_user,z_user\n0,0,{SECRET}\xff\n".encode("latin-1"))
+    else:
+        path.write_text(LEAKY[case])
+    with pytest.raises(ValueError) as info:
+        make_trajectory(str(path))
+    message = str(info.value)
+    assert message.startswith(f"trajectory = {str(path)!r}: cannot use it as a CSV trajectory: ")
+    for quoted in (SECRET, "86753", "Infinity", "\\xff"):
+        assert quoted not in message, message
+    expected = {
+        "not a number": "CSV row 2, column z_user: not a number",
+        "missing column": "the CSV file has no column z_user (found time, x_user and 1 other column)",
+        "repeated column": "the CSV header names a column twice",
+        "non-increasing time": "CSV time is not strictly increasing at row 3 (not after row 2)",
+        "ragged row": "CSV row 2 has 4 fields, the header has 3",
+        "not finite": "CSV row 2, column z_user: not finite",
+        "not UTF-8": "it is not UTF-8 text",
+    }
+    assert expected[case] in message, message

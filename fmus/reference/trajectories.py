@@ -15,7 +15,8 @@ m, m/s, m/s2; Z points down, so altitude is ``-z``).
   user-defined trajectory (:func:`state_tracking_c1`).
 - ``"output-tracking"``: (67) of Sec V.B as printed, with its steps at
   ``t = 10`` s (``z_user``: 0 -> -4 m) and ``t = 30`` s (``x_user``: 0 -> 13 m).
-- a CSV file (:func:`load_csv`): columns ``time, x_user, z_user``, linear interpolation.
+- a CSV file (:func:`load_csv`): columns ``time, x_user, z_user``, linear interpolation; an absolute
+  path as given, a relative one inside the FMU's resources folder only (:func:`resolve_csv`).
 
 Derivatives of the analytic trajectories are the exact piecewise derivatives:
 on each half-open interval ``[t_i, t_i+1)`` of the printed cases, so at a
@@ -224,13 +225,25 @@ class CsvTrajectory:
         return Sample(x, z, out["vx_user"], out["vz_user"], out["ax_user"], out["az_user"])
 
 
+def _columns_found(header: Sequence[str]) -> str:
+    """The header's known column names, and how many others: never the other cells' text (see :func:`load_csv`)."""
+    known = [name for name in header if name in CSV_REQUIRED + CSV_OPTIONAL]
+    others = len(header) - len(known)
+    parts = [", ".join(known)] if known else []
+    if others:
+        parts.append(f"{others} other column{'s' if others > 1 else ''}")
+    return " and ".join(parts) if parts else "no column"
+
+
 def load_csv(path: str | os.PathLike[str]) -> CsvTrajectory:
     """Read a trajectory table: a header row, then rows of numbers; columns in any order.
 
     Required columns ``time`` [s] (strictly increasing), ``x_user``, ``z_user`` [m];
     optional ``vx_user``, ``vz_user`` [m/s], ``ax_user``, ``az_user`` [m/s2];
     other columns are ignored. Raises ValueError (one line) on any problem,
-    OSError if the file cannot be read.
+    OSError if the file cannot be read. A message names rows, counts and the
+    known column names only, never the text of a cell: the path is the host's
+    input, so the file may be anyone's, and the message reaches the host's log.
     """
     with open(path, newline="", encoding="utf-8-sig") as f:
         rows = [row for row in csv.reader(f) if row and any(cell.strip() for cell in row)]
@@ -238,10 +251,13 @@ def load_csv(path: str | os.PathLike[str]) -> CsvTrajectory:
         raise ValueError("the CSV file is empty")
     header = [cell.strip() for cell in rows[0]]
     if len(set(header)) != len(header):
-        raise ValueError(f"the CSV header {header} repeats a column name")
+        twice = sorted({n for n in header if header.count(n) > 1 and n in CSV_REQUIRED + CSV_OPTIONAL})
+        raise ValueError(
+            f"the CSV header names column {', '.join(twice)} twice" if twice else "the CSV header names a column twice"
+        )
     missing = [name for name in CSV_REQUIRED if name not in header]
     if missing:
-        raise ValueError(f"the CSV file has no column {', '.join(missing)} (header: {', '.join(header)})")
+        raise ValueError(f"the CSV file has no column {', '.join(missing)} (found {_columns_found(header)})")
     data = rows[1:]
     if not data:
         raise ValueError("the CSV file has a header but no data row")
@@ -251,46 +267,82 @@ def load_csv(path: str | os.PathLike[str]) -> CsvTrajectory:
         if len(row) != len(header):
             raise ValueError(f"CSV row {lineno} has {len(row)} fields, the header has {len(header)}")
         for name in wanted:
-            cell = row[header.index(name)].strip()
             try:
-                value = float(cell)
+                value = float(row[header.index(name)])
             except ValueError:
-                raise ValueError(f"CSV row {lineno}, column {name}: {cell!r} is not a number") from None
+                raise ValueError(f"CSV row {lineno}, column {name}: not a number") from None
             if not math.isfinite(value):
-                raise ValueError(f"CSV row {lineno}, column {name}: {cell!r} is not finite")
+                raise ValueError(f"CSV row {lineno}, column {name}: not finite")
             columns[name].append(value)
     time = columns["time"]
     for k in range(1, len(time)):
         if not time[k] > time[k - 1]:
-            raise ValueError(f"CSV time is not strictly increasing at row {k + 2} ({time[k - 1]!r} then {time[k]!r})")
+            raise ValueError(f"CSV time is not strictly increasing at row {k + 2} (not after row {k + 1})")
     extra = tuple((name, tuple(columns[name])) for name in CSV_OPTIONAL if name in columns)
     return CsvTrajectory(tuple(time), tuple(columns["x_user"]), tuple(columns["z_user"]), extra)
 
 
 def _allowed() -> str:
     names = ", ".join(repr(n) for n in NAMES)
-    return f"allowed: {names} or the path of a CSV file with columns {', '.join(CSV_REQUIRED)}"
+    return (
+        f"allowed: {names} or a CSV file with columns {', '.join(CSV_REQUIRED)}: an absolute path, "
+        "or a path relative to the FMU's resources folder"
+    )
+
+
+def resolve_csv(spec: str, search_dirs: Sequence[str | os.PathLike[str]] = ()) -> str:
+    """The file a ``trajectory`` path names: an absolute path as given; a relative one in ``search_dirs`` only.
+
+    The FMU passes its resources folder, the one folder FMI 2.0 gives an FMU (fmi2Instantiate's
+    ``fmuResourceLocation``, sec 2.1.5). A relative path is never resolved against the host's working
+    directory: the same FMU and parameters then read the same file in every host (fmpy, a C host, a
+    campaign's worker), and a name typed for one folder cannot pick up another folder's file. A relative
+    path whose file, symbolic links followed, is outside the folder it was looked up in (``../``) is
+    refused. Raises ValueError (one line, naming ``trajectory``) if there is no such file.
+    """
+    if "\x00" in spec:  # no file name holds one (os.path would raise a bare ValueError)
+        raise ValueError(
+            f"trajectory = {spec!r} is neither a trajectory name nor a file name (a NUL character); {_allowed()}"
+        )
+    if os.path.isabs(spec):
+        if not os.path.isfile(spec):
+            raise ValueError(f"trajectory = {spec!r} is neither a trajectory name nor an existing file; {_allowed()}")
+        return spec
+    roots = [os.path.realpath(os.fspath(d)) for d in search_dirs]
+    if not roots:
+        raise ValueError(
+            f"trajectory = {spec!r} is neither a trajectory name nor an absolute path, and this instance has no "
+            f"resources folder to look a relative path up in; {_allowed()}"
+        )
+    for root in roots:
+        path = os.path.realpath(os.path.join(root, spec))
+        if os.path.commonpath([root, path]) != root:
+            raise ValueError(f"trajectory = {spec!r} leads out of the FMU's resources folder ({root}); {_allowed()}")
+        if os.path.isfile(path):
+            return path
+    raise ValueError(
+        f"trajectory = {spec!r} is neither a trajectory name nor a file in the FMU's resources folder "
+        f"({', '.join(roots)}; a relative path is looked up there only, not in the working directory); {_allowed()}"
+    )
 
 
 def make_trajectory(spec: str, search_dirs: Sequence[str | os.PathLike[str]] = ()) -> Trajectory:
     """The trajectory named ``spec`` (one of :data:`NAMES`), or the one tabulated in the CSV file ``spec``.
 
-    A relative CSV path is looked up in the current directory, then in each of
-    ``search_dirs`` (the FMU passes its resources folder). Raises ValueError with
-    a one-line message naming ``trajectory``, the value and what is allowed.
+    The file is found by :func:`resolve_csv` (``search_dirs``: the FMU passes its resources folder). Raises
+    ValueError with a one-line message naming ``trajectory``, the value and what is allowed.
     """
     if spec in ANALYTIC:
         return ANALYTIC[spec]
-    candidates = [spec]
-    if not os.path.isabs(spec):
-        candidates += [os.path.join(os.fspath(d), spec) for d in search_dirs]
-    path = next((c for c in candidates if os.path.isfile(c)), None)
-    if path is None:
-        where = f" (also looked in {', '.join(os.fspath(d) for d in search_dirs)})" if search_dirs else ""
-        problem = f"is neither a trajectory name nor an existing file{where}"
-        raise ValueError(f"trajectory = {spec!r} {problem}; {_allowed()}")
+    path = resolve_csv(spec, search_dirs)
     try:
         return load_csv(path)
-    except (OSError, UnicodeDecodeError, csv.Error, ValueError) as exc:
-        reason = " ".join(str(exc).split())
-        raise ValueError(f"trajectory = {spec!r}: cannot use it as a CSV trajectory: {reason}; {_allowed()}") from None
+    except UnicodeDecodeError:
+        reason = "it is not UTF-8 text"
+    except csv.Error:  # its messages are fixed texts; still, say what is wrong in our words
+        reason = "it is not well-formed CSV (a NUL byte, an unclosed quote or an overlong field)"
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+    except ValueError as exc:
+        reason = str(exc)
+    raise ValueError(f"trajectory = {spec!r}: cannot use it as a CSV trajectory: {reason}; {_allowed()}")
