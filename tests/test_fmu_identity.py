@@ -76,3 +76,44 @@ def test_identity_attributes_name_the_project_and_the_guid_follows_the_sources(f
     # the same sources built again: the same GUID (pythonfmu's uuid1 differed at every build)
     again = build_fmu(find("Motors"), tmp_path)
     assert _root(again).get("guid") == _root(fmu_dir / "Motors.fmu").get("guid")
+
+
+MISSING_CHILD = """
+import json, sys
+class Block:  # the host's Python without scipy
+    def find_spec(self, name, path=None, target=None):
+        if name == "scipy" or name.startswith("scipy."):
+            raise ImportError(f"No module named {name!r}", name=name)
+sys.meta_path.insert(0, Block())
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from cosim.core.fmi import logging_callbacks
+md = read_model_description(sys.argv[1])
+log = []
+callbacks = logging_callbacks(log)
+fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(sys.argv[1]), modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName="missing")
+try:
+    fmu.instantiate(callbacks=callbacks)
+    print(json.dumps({"instantiated": True, "log": log}))
+except Exception:
+    print(json.dumps({"instantiated": False, "log": log}))
+"""
+
+
+def test_a_host_without_scipy_is_told_which_package_in_which_python(fmu_dir: Path) -> None:
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", MISSING_CHILD, str(fmu_dir / "MRACController.fmu")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert result["instantiated"] is False
+    fatal = [text for status, text in result["log"] if status == "fatal"]
+    assert len(fatal) == 1, result["log"]
+    assert "needs the Python package 'scipy'" in fatal[0] and sys.prefix in fatal[0]

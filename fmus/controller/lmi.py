@@ -125,9 +125,12 @@ def solve_lmi(A_ref: np.ndarray, margin: float = MARGIN, solver: str = "CLARABEL
     try:
         import cvxpy as cp
     except ImportError as exc:  # pragma: no cover - depends on the host's environment
+        import sys
+
         raise ImportError(
             "M_tilde_source = 'lmi' needs cvxpy and an SDP solver (pip install cvxpy clarabel) for a design "
-            "other than the shipped presets'; or give M_tilde[i,j] with M_tilde_source = 'parameter'"
+            f"other than the published presets', and the host's Python (Python {sys.version.split()[0]} at "
+            f"{sys.prefix}) cannot import cvxpy; or give M_tilde[i,j] with M_tilde_source = 'parameter'"
         ) from exc
     A = np.asarray(A_ref, float)
     n = A.shape[0]

@@ -30,10 +30,20 @@ SHARED_PACKAGES = ("common",)
 
 ENTRY_TEMPLATE = '''"""FMU entry module written by `tailsitter build` for {model} (sources hash {digest}).
 
-The model is {package}.{sub}.slave.{model}, shipped beside this file.
+The model is {package}.{sub}.slave.{model}, shipped beside this file. A package the model needs but the
+host's Python lacks (numpy, scipy) is named, with that Python, in the fatal message of fmi2Instantiate.
 """
 
-from {package}.{sub}.slave import {model} as _Model
+import sys
+
+try:
+    from {package}.{sub}.slave import {model} as _Model
+except ImportError as _exc:
+    raise ImportError(
+        f"{model} needs the Python package {{(_exc.name or str(_exc))!r}}, which the host's Python cannot import "
+        f"(Python {{sys.version.split()[0]}} at {{sys.prefix}}, executable {{sys.executable}}): install it into "
+        f"that Python (pip install numpy scipy)"
+    ) from None
 
 
 class {model}(_Model):
