@@ -117,3 +117,19 @@ def test_a_host_without_scipy_is_told_which_package_in_which_python(fmu_dir: Pat
     fatal = [text for status, text in result["log"] if status == "fatal"]
     assert len(fatal) == 1, result["log"]
     assert "needs the Python package 'scipy'" in fatal[0] and sys.prefix in fatal[0]
+
+
+@pytest.mark.parametrize("spec", CATALOG, ids=lambda s: s.model_identifier)
+def test_each_fmu_runs_its_own_default_experiment_alone(fmu_dir: Path, spec) -> None:
+    """A tool that simulates the FMU as shipped (its DefaultExperiment, its start values) reaches the end."""
+    from fmpy import simulate_fmu
+
+    path = fmu_dir / f"{spec.model_identifier}.fmu"
+    experiment = read_model_description(str(path)).defaultExperiment
+    assert (float(experiment.stopTime), float(experiment.stepSize)) == (spec.stop_time, spec.step_size)
+    result = simulate_fmu(str(path))
+    assert result["time"][-1] == pytest.approx(spec.stop_time)
+    with zipfile.ZipFile(path) as z:
+        page = z.read("documentation/index.html").decode()
+    for port in spec.ports():  # every port documented, with its unit
+        assert f"<td>{port.name}</td>" in page or f"<code>{port.name}</code>" in page, port.name

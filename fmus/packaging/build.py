@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import html
 import shutil
 import tempfile
 import uuid
@@ -16,6 +15,7 @@ from pythonfmu import FmuBuilder
 from ..common.ports import Port
 from . import model_description
 from .catalog import CATALOG, FmuSpec
+from .documentation import index_html
 from .shim import INNER_SUFFIX, ShimError, compile_shim
 from .stage import FMUS_ROOT, sources_digest, stage
 
@@ -50,15 +50,12 @@ def identity(spec: FmuSpec, digest: str) -> dict[str, str]:
     }
 
 
-def _documentation(spec: FmuSpec, folder: Path, root: Path) -> Path:
+def _documentation(spec: FmuSpec, folder: Path, root: Path, ports: tuple[Port, ...], digest: str) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     readme = root / spec.package / "README.md"
     text = readme.read_text() if readme.exists() else spec.description
     (folder / "README.md").write_text(text)
-    (folder / "index.html").write_text(
-        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{spec.model_identifier}</title></head>"
-        f"<body><pre>{html.escape(text)}</pre></body></html>\n"
-    )
+    (folder / "index.html").write_text(index_html(spec, ports, text, digest))
     if LICENSE.exists():
         (folder / "licenses").mkdir(exist_ok=True)
         shutil.copy2(LICENSE, folder / "licenses" / "LICENSE.txt")
@@ -94,7 +91,7 @@ def build_fmu(
             entry,
             dest=tmp_path / "raw",
             project_files=[package_root],
-            documentation_folder=_documentation(spec, tmp_path / "doc", root),
+            documentation_folder=_documentation(spec, tmp_path / "doc", root, ports, sources_digest(spec, root)),
             needsExecutionTool="false",
             canGetAndSetFMUstate="true",
             canSerializeFMUstate="true",
