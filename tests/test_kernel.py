@@ -104,18 +104,57 @@ def test_typed_results_round_trip_through_csv(test_fmus: Path, tmp_path: Path) -
         assert back[name].dtype == values.dtype, name
 
 
-def test_an_fmu_that_ends_the_simulation_is_a_normal_end(test_fmus: Path) -> None:
-    """Stair discards the step past 9 s with fmi2Terminated: the run ends there, completed, as fmpy has it."""
+@pytest.mark.parametrize(("stop_at", "t_end", "counter"), [(9.0, 9.0, 10), (8.75, 8.75, 9)])
+def test_an_fmu_that_ends_the_simulation_is_a_normal_end(
+    test_fmus: Path, stop_at: float, t_end: float, counter: int
+) -> None:
+    """Stair ends the simulation at stop_at (fmi2Discard, fmi2Terminated) in the step from 8.5 s: its last row is
+    its outputs at its fmi2LastSuccessfulTime, as fmpy.simulate_fmu records them (9 s, counter 10 at the end of the
+    step; 8.75 s inside it), and the stop message gives that time, not the step's start."""
     path = str(test_fmus / "Stair.fmu")
-    ref = simulate_fmu(path, stop_time=10.0, output_interval=0.5)
-    r = simulate(System({"stair": path}, None, {}), ".", 10.0, 0.5)
+    ref = simulate_fmu(path, stop_time=10.0, output_interval=0.5, start_values={"stop_at": stop_at})
+    r = simulate(System({"stair": path}, None, {"stair": {"stop_at": stop_at}}), ".", 10.0, 0.5)
     assert r.completed and r.stop.kind == "terminated" and r.stop.component == "stair"
+    assert r.stop_reason == f"stair ended the simulation at t = {t_end:g} s (fmi2Terminated)"
+    assert r.stop.time == t_end
+    assert (r.time[-1], r["stair.counter"][-1], r["stair.x"][-1]) == (t_end, counter, float(counter))
+    assert r.time[-2] == 8.5 and r["stair.counter"][-2] == 9
+    np.testing.assert_array_equal(r.time, ref["time"])
+    np.testing.assert_array_equal(r["stair.counter"], ref["counter"])
+    np.testing.assert_array_equal(r["stair.x"], ref["x"])
+
+
+def test_an_fmu_that_ends_the_simulation_at_a_fine_step_ends_where_fmpy_does(test_fmus: Path, tmp_path: Path) -> None:
+    """At 10 ms the step from 8.99 s reaches 9 s: the master's last row is (9.0, 10), as fmpy's, streamed too."""
+    from cosim.core.results import Results
+
+    path = str(test_fmus / "Stair.fmu")
+    ref = simulate_fmu(path, stop_time=10.0, output_interval=0.01)
+    r = simulate(System({"stair": path}, None, {}), ".", 10.0, 0.01, stream=tmp_path / "r.csv")
+    assert (ref["time"][-1], ref["counter"][-1]) == (9.0, 10)
+    assert (r.time[-1], r["stair.counter"][-1]) == (9.0, 10) and r.time[-2] == pytest.approx(8.99)
     assert r.stop_reason == "stair ended the simulation at t = 9 s (fmi2Terminated)"
-    assert r.time[-1] == 9.0
-    n = len(r.time)  # fmpy records the last successful time once more
-    np.testing.assert_array_equal(r.time, ref["time"][:n])
-    np.testing.assert_array_equal(r["stair.counter"], ref["counter"][:n])
-    np.testing.assert_array_equal(r["stair.x"], ref["x"][:n])
+    back = Results.read_csv(tmp_path / "r.csv")
+    assert (back.time[-1], back["stair.counter"][-1]) == (9.0, 10)
+
+
+def test_an_fmu_that_ends_without_its_last_time_ends_at_the_step_it_completed(test_fmus: Path) -> None:
+    """fmi2GetRealStatus is optional: refused, the run ends at the start of the discarded step, no row added."""
+    master = Master(System({"stair": str(test_fmus / "Stair.fmu")}, None, {"stair": {"stop_at": 8.75}}), ".")
+    unit = master.units["stair"]
+    load = unit._load_functions
+
+    def without_real_status() -> dict:
+        functions = load()
+        functions["fmi2GetRealStatus"] = lambda *args: 2  # fmi2Discard: not offered
+        return functions
+
+    unit._load_functions = without_real_status  # type: ignore[method-assign]
+    with master:
+        r = master.run(10.0, 0.5)
+    assert r.completed and r.stop.kind == "terminated" and r.stop.time == 8.5
+    assert r.stop_reason == "stair ended the simulation at t = 8.5 s (fmi2Terminated)"
+    assert (r.time[-1], r["stair.counter"][-1]) == (8.5, 9)
 
 
 def test_a_stop_time_off_the_grid_ends_with_a_shorter_last_step(test_fmus: Path) -> None:

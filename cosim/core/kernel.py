@@ -22,8 +22,8 @@ read right after the step; ``after-exchange`` (ecos) re-reads them once the new 
 
 A run stops at the first communication point where a rule of :class:`~cosim.core.stops.StopRules`
 fires, a unit refuses a call (nothing but what its state allows is called on it afterwards), a unit
-asks to end (fmi2Terminated: a normal end), or SIGINT arrives; the results up to there are kept and
-:attr:`Results.stop` says why.
+asks to end (fmi2Terminated: a normal end, its last row at the unit's own last time), the CSV stream
+cannot be written, or SIGINT arrives; the results up to there are kept and :attr:`Results.stop` says why.
 """
 
 from __future__ import annotations
@@ -32,13 +32,12 @@ import time as _time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
-import numpy as np
-
 from .errors import FmuError, SystemDescriptionError
 from .grid import TimeGrid
 from .plan import auto_connections, check_connections, evaluation_order, routes_into
-from .results import CsvStream, Results
-from .stepper import CallFailed, Stepper
+from .recording import Recorder, after_write_failure
+from .results import Results
+from .stepper import WARNING, CallFailed, Stepper
 from .stops import COMPLETED, StopCause, StopRules, catch_sigint, restore_sigint
 from .system import Connection
 
@@ -216,64 +215,35 @@ class Kernel:
         ``max_abs`` maps recorded Real columns to a limit on their absolute value; ``stop_on_ground``
         stops the run once the altitude column (``True``: ``plant.z``, Z down) is below 0 after take-off.
         ``progress(k, n)`` is called as the run goes. With ``stream``, every row is also written to that
-        CSV file as the run goes (flushed in chunks), so a killed run leaves the rows before the kill.
-        ``clock`` is the time grid's arithmetic (:data:`~cosim.core.grid.CLOCKS`; ``nanoseconds``: libcosim's).
-        SIGINT (Ctrl-C) ends the run at the current step with the reason :data:`INTERRUPTED`. Calling
-        :meth:`run` again starts from fresh instances.
+        CSV file as the run goes (flushed in chunks), so a killed run leaves the rows before the kill; a write
+        that fails ends the run with the cause ``write-failed`` naming the file, every step in its Results
+        (:mod:`~cosim.core.recording`). ``clock`` is the time grid's arithmetic (:data:`~cosim.core.grid.CLOCKS`;
+        ``nanoseconds``: libcosim's). SIGINT (Ctrl-C), from initialization on, ends the run at the current step
+        with the reason :data:`INTERRUPTED`. Calling :meth:`run` again starts from fresh instances.
         """
         grid = TimeGrid(start_time, stop_time, step, clock)
         rules = StopRules(self.real_columns, max_abs, stop_on_ground, components=list(self.units))
-        self.initialize(start_time, stop_time)
-        n, times = grid.n, grid.times
-        seq = self._seq
-        real = np.empty((n + 1, len(self.real_columns)))
-        real_slices = []
-        col = 0
-        for unit in seq:
-            width = len(unit.out_vars["Real"])
-            real_slices.append((unit.out["Real"], slice(col, col + width)))
-            col += width
-        # Values that are not Real, in column order: (the unit's buffer of that kind, index in it).
-        others = []
-        for unit in seq:
-            index = {v.name: i for vs in unit.out_vars.values() for i, v in enumerate(vs)}
-            others += [(unit.out[v.kind], index[v.name]) for v in unit.outputs if v.kind != "Real"]
-        other = np.empty((n + 1, len(others)), dtype=object) if others else None
-        full_order = self._column_sources() if others else None
-
-        def record(k: int) -> StopCause | None:
-            row = real[k]
-            for values, sl in real_slices:
-                row[sl] = values
-            if other is not None:
-                orow = other[k]
-                for j, (values, i) in enumerate(others):
-                    orow[j] = values[i]
-            return rules.check(row, times[k])
-
-        units = {f"{u.name}.{v.name}": v.unit for u in seq for v in u.outputs}
-        descriptions = {f"{u.name}.{v.name}": v.description for u in seq for v in u.outputs}
-        sink = CsvStream(stream, self.columns, units, descriptions, self.types) if stream is not None else None
-        streamed = 0  # rows handed to the sink
-        last = 0
-
-        def flush_rows() -> int:
-            if sink is not None:
-                for i in range(streamed, last + 1):
-                    if full_order is None:
-                        sink.append(times[i], real[i])
-                    else:
-                        sink.append(times[i], [real[i, j] if is_real else other[i, j] for is_real, j in full_order])  # type: ignore[index]
-            return last + 1
-
-        exchange = self._propagate if self.coupling == "gauss-seidel" else self._exchange_jacobi
         interrupted: list[bool] = []
-        previous = catch_sigint(interrupted)
-        wall0 = _time.perf_counter()
-        cause = record(0)
-        k = 0
+        previous = catch_sigint(interrupted)  # from here: a Ctrl-C in initialization ends the run at t_0
         try:
-            streamed = flush_rows()
+            self.initialize(start_time, stop_time)
+            rec = Recorder(self._seq, self.columns, self.real_columns, self.types, grid.times, rules, stream)
+            return self._steps_of(grid, rec, interrupted, progress)
+        finally:
+            restore_sigint(previous)
+
+    def _steps_of(
+        self, grid: TimeGrid, rec: Recorder, interrupted: list[bool], progress: Callable[[int, int], None] | None
+    ) -> Results:
+        """Step the initialized units over the grid, recording every row; the Results, whatever ends the run."""
+        n, times, seq = grid.n, grid.times, self._seq
+        exchange = self._propagate if self.coupling == "gauss-seidel" else self._exchange_jacobi
+        wall0 = _time.perf_counter()
+        k = 0
+        cause: StopCause | None = None
+        try:
+            cause = rec.record(0)
+            cause = after_write_failure(rec.flush(), cause)
             while cause is None and k < n:
                 if interrupted:
                     raise KeyboardInterrupt
@@ -281,20 +251,14 @@ class Kernel:
                 h = grid.step(k)
                 for unit in seq:
                     if not unit.do_step(t, h):
-                        cause = StopCause(
-                            "terminated",
-                            f"{unit.name} ended the simulation at t = {t:.6g} s (fmi2Terminated)",
-                            t,
-                            unit.name,
-                        )
+                        cause = self._terminated(unit, rec, k, t, h)
                         break
                 if cause is not None:
                     break
                 exchange()
                 k += 1
-                last = k
-                cause = record(k)
-                streamed = flush_rows()
+                cause = rec.record(k)
+                cause = after_write_failure(rec.flush(), cause)
                 if progress is not None:
                     progress(k, n)
         except CallFailed as exc:
@@ -303,47 +267,34 @@ class Kernel:
             msg = f"the step from t = {times[k]:.6g} s failed: {type(exc).__name__}: {exc}"
             cause = StopCause("call-failed", msg, float(times[k]), detail=f"{type(exc).__name__}: {exc}")
         except KeyboardInterrupt:
-            cause = StopCause("interrupted", f"{INTERRUPTED} at t = {times[last]:.6g} s", float(times[last]))
+            t_last = times[rec.last]
+            cause = StopCause("interrupted", f"{INTERRUPTED} at t = {t_last:.6g} s", float(t_last))
         finally:
-            restore_sigint(previous)
-            if sink is not None:
-                try:
-                    streamed = flush_rows()
-                finally:
-                    sink.close()
+            failure = rec.close()  # the stream is closed whatever ended the run
         self.wall_time = _time.perf_counter() - wall0
-        cause = cause or COMPLETED
-        columns: dict[str, np.ndarray] = {}
-        real_index = {c: i for i, c in enumerate(self.real_columns)}
-        other_index = {c: i for i, c in enumerate(c for c in self.columns if c in self.types)}
-        for c in self.columns:
-            if c in real_index:
-                columns[c] = real[: last + 1, real_index[c]].copy()
-            else:
-                columns[c] = _typed(other[: last + 1, other_index[c]], self.types[c])  # type: ignore[index]
-        return Results(
-            times[: last + 1].copy(),
-            columns,
-            units,
-            descriptions,
-            cause.completed,
-            str(cause),
-            self.wall_time,
-            cause,
-            dict(self.types),
-        )
+        return rec.results(after_write_failure(failure, cause) or COMPLETED, self.wall_time)
 
-    def _column_sources(self) -> list[tuple[bool, int]]:
-        """For each recorded column: (is it Real, its index in the Real or the other table)."""
-        out, r, o = [], 0, 0
-        for c in self.columns:
-            if c in self.types:
-                out.append((False, o))
-                o += 1
-            else:
-                out.append((True, r))
-                r += 1
-        return out
+    def _terminated(self, unit: Stepper, rec: Recorder, k: int, t: float, h: float) -> StopCause:
+        """The end of a run that ``unit`` ends itself in the step from ``t`` (fmi2Discard, then fmi2Terminated).
+
+        FMI 2.0 section 4.2.3: the time the unit ended at is fmi2GetRealStatus(fmi2LastSuccessfulTime). When it is
+        past ``t``, the unit's outputs there (fmi2Get* is allowed after a discarded step) are the last row, at that
+        time, as fmpy.simulate_fmu records it; the other units' outputs in it are those held since ``t`` (nothing
+        else is stepped or written once a unit has asked to end). A unit that does not say ends at ``t``, the end
+        of the last step it completed.
+        """
+        times = rec.times
+        t_end = _last_successful_time(unit)
+        if t_end is not None and t < t_end <= t + h + 1e-12 * max(1.0, abs(t + h)):
+            times[k + 1] = t_end  # the grid is this run's own: its last point becomes the unit's time
+            unit.read_outputs()
+            broken = rec.record(k + 1)
+            if broken is not None:
+                return broken
+        else:
+            t_end = float(t)
+        msg = f"{unit.name} ended the simulation at t = {t_end:.6g} s (fmi2Terminated)"
+        return StopCause("terminated", msg, float(t_end), unit.name)
 
     def _stop_cause(self, exc: CallFailed, t: float, t_next: float) -> StopCause:
         """The stop cause of a refused call: a step refused at ``t``, or an exchange failed at ``t_next``."""
@@ -379,9 +330,31 @@ class Kernel:
         self.close()
 
 
-def _typed(values: np.ndarray, kind: str) -> np.ndarray:
-    if kind in ("Integer", "Enumeration"):
-        return values.astype(np.int64)
-    if kind == "Boolean":
-        return values.astype(bool)
-    return values.copy()
+#: fmi2StatusKind fmi2LastSuccessfulTime (FMI 2.0 section 4.2.3).
+_FMI2_LAST_SUCCESSFUL_TIME = 2
+
+
+def _last_successful_time(unit: Stepper) -> float | None:
+    """fmi2GetRealStatus(fmi2LastSuccessfulTime) of a unit that ended the simulation, or None if it gives none.
+
+    A unit's own ``last_successful_time()`` if it has one; else, for an FMU, the inquiry through its C functions
+    (optional in FMI 2.0: a refusal is no answer, and its log message is dropped so that it does not read as the
+    unit's last error).
+    """
+    own = getattr(unit, "last_successful_time", None)
+    if callable(own):
+        return own()
+    functions, fmu = getattr(unit, "fn", None), getattr(unit, "fmu", None)
+    if not isinstance(functions, dict) or "fmi2GetRealStatus" not in functions or fmu is None:
+        return None
+    import ctypes
+
+    log = getattr(unit, "log", None)
+    n = len(log) if isinstance(log, list) else 0
+    value = ctypes.c_double(0.0)
+    status = functions["fmi2GetRealStatus"](fmu.component, _FMI2_LAST_SUCCESSFUL_TIME, ctypes.byref(value))
+    if status > WARNING:
+        if isinstance(log, list):
+            del log[n:]
+        return None
+    return float(value.value)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import csv
+import io
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -109,8 +111,13 @@ class CsvStream:
     """``results.csv`` written as a run goes, flushed in chunks, with ``units.csv`` beside it.
 
     A run killed by any signal leaves a valid CSV of every flushed row: each flush writes whole lines
-    only. Reals are written with ``repr`` so they read back to the bit; Booleans as 1 / 0; Strings quoted
-    as CSV needs.
+    only, unbuffered. Reals are written with ``repr`` so they read back to the bit; Booleans as 1 / 0;
+    Strings quoted as CSV needs. A write that fails raises OSError (naming the file when the header
+    cannot be written); :meth:`abandon` then cuts the file back to its last whole row and closes it.
+
+    Attributes:
+        path: The CSV file.
+        rows: Rows of values in the file (whole lines written).
     """
 
     def __init__(
@@ -122,7 +129,7 @@ class CsvStream:
         types: dict[str, str] | None = None,
         chunk: int = 200,
     ) -> None:
-        path = Path(path)
+        path = self.path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         types = types or {}
         typed = bool(types)
@@ -132,9 +139,16 @@ class CsvStream:
             w.writerow(["time", "s", "communication point", *(["Real"] if typed else [])])
             for n in columns:
                 w.writerow([n, units.get(n, ""), descriptions.get(n, ""), *([types.get(n, "Real")] if typed else [])])
-        self._file = open(path, "w", newline="")  # noqa: SIM115 - closed in close()
-        csv.writer(self._file).writerow(["time", *columns])
-        self._file.flush()
+        self._file = open(path, "wb", buffering=0)  # noqa: SIM115 - closed in close() or abandon()
+        self.rows = 0
+        self._size = 0  # bytes of whole lines in the file
+        header = io.StringIO()
+        csv.writer(header).writerow(["time", *columns])
+        try:
+            self._write(header.getvalue())
+        except OSError as exc:
+            self.abandon()
+            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
         self._lines: list[str] = []
         self._chunk = chunk
         self._formats = [_formatter(types.get(n, "Real")) for n in columns] if typed else None
@@ -150,15 +164,40 @@ class CsvStream:
             self.flush()
 
     def flush(self) -> None:
+        """Write the rows appended since the last flush (whole lines)."""
         if self._lines:
-            self._file.write("".join(self._lines))
+            self._write("".join(self._lines))
+            self.rows += len(self._lines)
             self._lines.clear()
-        self._file.flush()
+
+    def _write(self, text: str) -> None:
+        data = memoryview(text.encode("utf-8"))
+        done = 0
+        while done < len(data):
+            done += self._file.write(data[done:]) or 0
+        self._size += done
 
     def close(self) -> None:
-        if not self._file.closed:
+        """Write the last rows and close the file (closed even if that write fails: the OSError is raised)."""
+        if self._file.closed:
+            return
+        try:
             self.flush()
-            self._file.close()
+        except OSError:
+            self.abandon()
+            raise
+        self._file.close()
+
+    def abandon(self) -> None:
+        """After a failed write: cut the file back to its last whole row, drop the rows not written, close it."""
+        self._lines = []
+        if self._file.closed:
+            return
+        try:
+            os.ftruncate(self._file.fileno(), self._size)
+        except OSError:
+            pass  # a file that cannot be truncated keeps its partial last line
+        self._file.close()
 
 
 def _quote(value: object) -> str:

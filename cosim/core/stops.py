@@ -2,8 +2,8 @@
 
 The kernel stops a run at the first communication point where a recorded Real value is not finite, a
 user limit ``|column| <= limit`` is exceeded, the altitude column goes below the ground after take-off,
-a unit refuses a call, a unit asks to end the simulation, or SIGINT arrives; the results up to that point
-are kept. ``str(cause)`` is the one-line reason shown to users.
+a unit refuses a call, a unit asks to end the simulation, the CSV stream cannot be written, or SIGINT
+arrives; the results up to that point are kept. ``str(cause)`` is the one-line reason shown to users.
 """
 
 from __future__ import annotations
@@ -20,8 +20,19 @@ TAKEOFF_ALTITUDE = 0.1
 ALTITUDE_COLUMN = "plant.z"
 
 #: What ended a run: reached the stop time; a unit asked to end (fmi2Terminated); a unit refused its step;
-#: a unit refused another call (fmi2Get*/fmi2Set*); a non-finite value; a user limit; the ground; SIGINT.
-KINDS = ("completed", "terminated", "refused", "call-failed", "non-finite", "limit", "ground", "interrupted")
+#: a unit refused another call (fmi2Get*/fmi2Set*); a non-finite value; a user limit; the ground; SIGINT;
+#: the CSV stream could not be written.
+KINDS = (
+    "completed",
+    "terminated",
+    "refused",
+    "call-failed",
+    "non-finite",
+    "limit",
+    "ground",
+    "interrupted",
+    "write-failed",
+)
 
 
 @dataclass(frozen=True)

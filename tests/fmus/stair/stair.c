@@ -1,9 +1,12 @@
 /* Stair: a minimal FMI 2.0 co-simulation FMU in C, written for the kernel's tests.
  *
- * counter (Integer output) counts whole seconds; x (Real output) = counter; the FMU ends the simulation
- * itself at stop_at (Real parameter, default 9 s): the step that would pass it returns fmi2Discard and
- * fmi2GetBooleanStatus(fmi2Terminated) then answers fmi2True, as the Modelica Reference FMU "Stair" does.
- * Every function the kernel may call is here; the Model Exchange ones are absent (CS only).
+ * counter (Integer output) is 1 + the whole seconds elapsed, as in the Modelica Reference FMU "Stair"; x (Real
+ * output) = counter. The FMU ends the simulation itself at stop_at (Real parameter, default 9 s, where the
+ * Reference FMU's counter reaches 10): the step that reaches or passes stop_at advances to stop_at only and
+ * returns fmi2Discard; fmi2GetBooleanStatus(fmi2Terminated) then answers fmi2True and
+ * fmi2GetRealStatus(fmi2LastSuccessfulTime) stop_at, and the outputs are those at stop_at (fmpy.simulate_fmu
+ * records them as its last row: (9, 10)). Every function the kernel may call is here; the Model Exchange ones
+ * are absent (CS only).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -35,6 +38,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     if (s == NULL) return NULL;
     s->cb = *cb;
     s->stop_at = 9.0;
+    s->counter = 1;
     return s;
 }
 
@@ -46,8 +50,9 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real start, fmi2Boolean stopDef,
                                fmi2Real stop) {
     (void)tolDef; (void)tol; (void)stopDef; (void)stop;
-    ((Stair *)c)->time = start;
-    ((Stair *)c)->last_ok = start;
+    Stair *s = c;
+    s->time = s->last_ok = start;
+    s->counter = 1 + (int)floor(start + 1e-9);
     return fmi2OK;
 }
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
@@ -56,7 +61,8 @@ fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
 fmi2Status fmi2Reset(fmi2Component c) {
     Stair *s = c;
     s->time = s->last_ok = 0.0;
-    s->counter = s->terminated = 0;
+    s->counter = 1;
+    s->terminated = 0;
     return fmi2OK;
 }
 
@@ -109,14 +115,15 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noPrior) {
     Stair *s = c;
     (void)noPrior;
-    if (t + h > s->stop_at + 1e-9) { /* the simulation ends here, at t: a normal end, not an error */
+    if (s->terminated) return log_error(s, "fmi2DoStep: the simulation has ended");
+    int ends = t + h >= s->stop_at - 1e-9; /* the simulation ends at stop_at: a normal end, not an error */
+    s->time = ends ? s->stop_at : t + h;
+    s->last_ok = s->time;
+    s->counter = 1 + (int)floor(s->time + 1e-9);
+    if (ends) {
         s->terminated = 1;
-        s->last_ok = t;
         return fmi2Discard;
     }
-    s->time = t + h;
-    s->last_ok = s->time;
-    s->counter = (int)floor(s->time + 1e-9);
     return fmi2OK;
 }
 fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
