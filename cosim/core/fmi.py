@@ -13,8 +13,10 @@ Python logger per process; it is the same function for every instance here.)
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import itertools
 import os
+import re
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -144,7 +146,11 @@ class FmiStepper(Stepper):
         interface, self.model_description = read_interface(name, self.path)
         self._declare(interface)
         self.log: list[tuple[str, str]] = []
-        self._unzip = extract(str(self.path), unzipdir=str(Path(unpack_dir) / name))
+        folder = unpack_folder(unpack_dir, name)
+        try:
+            self._unzip = extract(str(self.path), unzipdir=str(folder))
+        except Exception as exc:  # noqa: BLE001 - fmpy raises a plain Exception for an illegal member path
+            raise SystemDescriptionError(f"component {name}: {self.path.name} cannot be unpacked: {exc}") from None
         self.fmu: FMU2Slave | None = None
         self.instantiated = False
         self.initialized = False  # left initialization mode
@@ -333,6 +339,23 @@ class FmiStepper(Stepper):
             fmu.freeLibrary()
             _forget_resources_path(Path(self._unzip) / "resources")
         forget_callbacks(self._callbacks)
+
+
+def unpack_folder(parent: Path | str, name: str) -> Path:
+    """The folder inside ``parent`` that component ``name``'s FMU is unpacked into.
+
+    ``name`` is untrusted (a system file's key; a :class:`~cosim.core.system.System` built in Python is not
+    checked): only its ``[A-Za-z0-9_]`` characters are kept, and a digest of the whole name keeps two names
+    apart that keep the same ones. The folder is checked to be a child of ``parent`` (``../../x`` is not).
+    """
+    parent = Path(parent).resolve()
+    safe = re.sub(r"[^A-Za-z0-9_]", "_", name)[:64]
+    if safe != name or not safe:
+        safe = f"{safe}_{hashlib.sha256(name.encode('utf-8', 'surrogatepass')).hexdigest()[:12]}"
+    folder = (parent / safe).resolve()
+    if folder.parent != parent:  # not an assert: it must hold under python -O too
+        raise SystemDescriptionError(f"component {name!r}: its unpack folder {folder} is not inside {parent}")
+    return folder
 
 
 def _forget_resources_path(resources: Path) -> None:

@@ -14,15 +14,35 @@ the same name in another component (an input no output matches keeps its
 start value; two matching outputs are an error). A bare name such as
 ``"QuadBiplane"`` means ``QuadBiplane.fmu``, so a component is swapped by
 changing one word.
+
+A component name is a letter or ``_`` followed by letters, digits or ``_`` (:data:`NAME_RULE`): it names a
+folder the FMU is unpacked into, the FMI 2.0 ``instanceName`` and the SSP 1.0 ``name`` of the component, and
+the results' ``<component>.<variable>`` columns, whose first dot ends the component name. A key the format
+does not have is refused, with the closest known key (``"paramters"`` would otherwise be dropped, and a
+misspelled ``"conections"`` would fall back to ``"auto"``).
 """
 
 from __future__ import annotations
 
 import json
+import re
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import SystemDescriptionError
+from .keys import check_keys, named, shown
+
+#: The keys of a system file that :func:`parse` reads.
+KEYS = ("components", "connections", "parameters")
+#: The keys that :func:`cosim.loop.systems.load` reads before it hands the rest of a file to :func:`parse`.
+LOOP_KEYS = ("system", "disturbances")
+#: A component name: an ASCII identifier of at most 64 characters, so no dot, path separator, ``..`` or control
+#: character (FMI 2.0's instanceName and SSP 1.0's name take any string, but here it is also a folder name and
+#: the prefix of results columns, which a dot would make ambiguous).
+NAME_RULE = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
+#: :data:`NAME_RULE` in words, for the error message.
+NAME_RULE_TEXT = "a letter or _, then letters, digits or _ ([A-Za-z_][A-Za-z0-9_]*, at most 64 characters)"
 
 
 @dataclass(frozen=True)
@@ -72,11 +92,22 @@ class System:
         return System(components, self.connections, {c: dict(v) for c, v in self.parameters.items()}, self.name)
 
 
-def split_name(key: str) -> tuple[str, str]:
-    """Split ``"component.port"`` (the port may itself contain dots or brackets)."""
+def check_name(name: object, where: str) -> str:
+    """``name`` if it is a valid component name (:data:`NAME_RULE`); a one-line error naming it otherwise."""
+    if not isinstance(name, str) or not NAME_RULE.fullmatch(name):
+        raise SystemDescriptionError(f"{where}: component {shown(name)}: a component name is {NAME_RULE_TEXT}")
+    return name
+
+
+def split_name(key: str, where: str = "") -> tuple[str, str]:
+    """Split ``"component.port"`` at its first dot: a component name has none, the port may (``x_ref[0]``).
+
+    ``where`` (a file) starts the error message if given.
+    """
     comp, sep, var = key.partition(".")
     if not sep or not comp or not var:
-        raise SystemDescriptionError(f"{key!r} is not of the form <component>.<variable>")
+        prefix = f"{where}: " if where else ""
+        raise SystemDescriptionError(f"{prefix}{shown(key)} is not of the form <component>.<variable>")
     return comp, var
 
 
@@ -96,28 +127,40 @@ def fmu_filename(entry: str) -> str:
 
 
 def read(path: str | Path) -> System:
-    """A system from a JSON system file (the format of the module docstring)."""
-    return parse(read_json(path), Path(path).stem)
+    """A system from a JSON system file (the format of the module docstring; no key of :data:`LOOP_KEYS`)."""
+    return parse(read_json(path), Path(path).stem, also=())
 
 
 def read_json(path: str | Path) -> object:
-    """The JSON content of a system file, or a one-line error naming it."""
+    """The JSON content of a system file, or a one-line error naming it.
+
+    A top-level key neither :func:`parse` nor :func:`cosim.loop.systems.load` reads is refused here, whichever
+    of them reads the rest (a file naming a built-in ``"system"`` never reaches :func:`parse`).
+    """
     path = Path(path)
-    if not path.exists():
-        raise SystemDescriptionError(f"system file {str(path)!r} does not exist")
     try:
-        return json.loads(path.read_text())
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise SystemDescriptionError(f"system file {str(path)!r} does not exist") from None
     except json.JSONDecodeError as exc:
         raise SystemDescriptionError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise SystemDescriptionError(f"{path}: cannot be read ({exc})") from None
+    if isinstance(data, dict):
+        check_keys(data, (*KEYS, *LOOP_KEYS), str(path), SystemDescriptionError)
+    return data
 
 
-def parse(data: object, name: str = "system") -> System:
-    """Build a :class:`System` from the JSON structure described in the module docstring."""
+def parse(data: object, name: str = "system", also: Collection[str] = LOOP_KEYS) -> System:
+    """Build a :class:`System` from the JSON structure described in the module docstring.
+
+    ``also``: keys a caller reads itself and :func:`parse` leaves alone; any other unknown key is refused.
+    """
+    if isinstance(data, dict):
+        check_keys(data, (*KEYS, *also), name, SystemDescriptionError)
     if not isinstance(data, dict) or not isinstance(data.get("components"), dict) or not data["components"]:
         raise SystemDescriptionError(f"{name}: 'components' must be a non-empty object of name -> FMU file")
-    components = {str(k): fmu_filename(str(v)) for k, v in data["components"].items()}
+    components = {check_name(k, name): _fmu_entry(k, v, name) for k, v in data["components"].items()}
     raw = data.get("connections", "auto")
     connections: list[Connection] | None
     if raw == "auto":
@@ -127,12 +170,14 @@ def parse(data: object, name: str = "system") -> System:
         for item in raw:
             if not (isinstance(item, list) and len(item) == 2 and all(isinstance(s, str) for s in item)):
                 raise SystemDescriptionError(
-                    f'{name}: each connection must be ["src.output", "dst.input"], got {json.dumps(item)}'
+                    f'{name}: each connection must be ["src.output", "dst.input"], got {shown(item)}'
                 )
-            (src, sp), (dst, dp) = split_name(item[0]), split_name(item[1])
+            (src, sp), (dst, dp) = split_name(item[0], name), split_name(item[1], name)
             for comp in (src, dst):
                 if comp not in components:
-                    raise SystemDescriptionError(f"{name}: connection {item[0]} -> {item[1]}: no component {comp!r}")
+                    raise SystemDescriptionError(
+                        f"{name}: connection {named(item[0])} -> {named(item[1])}: no component {comp!r}"
+                    )
             connections.append(Connection(src, sp, dst, dp))
     else:
         raise SystemDescriptionError(f"{name}: 'connections' must be \"auto\" or a list of pairs")
@@ -141,11 +186,26 @@ def parse(data: object, name: str = "system") -> System:
     if not isinstance(raw_params, dict):
         raise SystemDescriptionError(f"{name}: 'parameters' must be an object of component.variable -> value")
     for key, value in raw_params.items():
-        comp, var = split_name(key)
+        comp, var = split_name(key, name)
         if comp not in components:
-            raise SystemDescriptionError(f"{name}: parameter {key}: no component {comp!r}")
+            raise SystemDescriptionError(f"{name}: parameter {named(key)}: no component {comp!r}")
+        if not isinstance(value, bool | int | float | str):
+            raise SystemDescriptionError(
+                f"{name}: parameter {named(key)}: the value must be a number, a string or true/false, "
+                f"not {shown(value)}"
+            )
         params.setdefault(comp, {})[var] = value
     return System(components, connections, params, name)
+
+
+def _fmu_entry(component: str, entry: object, where: str) -> str:
+    """The FMU file name of a ``"components"`` entry: a non-empty path without NUL (a bare name gets .fmu)."""
+    if not isinstance(entry, str) or not entry.strip() or "\0" in entry:
+        raise SystemDescriptionError(
+            f'{where}: component {component}: the FMU must be a file name or path such as "QuadBiplane", '
+            f"not {shown(entry)}"
+        )
+    return fmu_filename(entry)
 
 
 def to_json(system: System) -> dict:
