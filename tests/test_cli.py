@@ -9,8 +9,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+from cosim.cli import EXIT_BUG, commands, main
 from cosim.core.results import Results
+from cosim.provenance import project_version
 
 
 def tailsitter(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
@@ -106,3 +109,40 @@ def test_a_run_that_stops_early_exits_3_with_its_cause_and_keeps_its_results(fmu
     assert 0.3 < r.time[-1] < 0.33 and r["plant.z"][-1] > 0.5 >= r["plant.z"][-2]  # z = g t^2 / 2 crosses 0.5 m
     metrics = json.loads((tmp_path / "r" / "metrics.json").read_text())
     assert metrics["completed"] is False and metrics["final_time"] == r.time[-1]
+
+
+# ------------------------------------------------------------------ a bug is not a user error (issue #23)
+@pytest.mark.parametrize("error", [KeyError("missing"), ValueError("bad state"), OSError(5, "I/O error")])
+def test_a_bug_inside_a_command_keeps_its_traceback_and_asks_for_a_report(
+    error: Exception, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """KeyError, ValueError and OSError used to be printed as a one-line "error", exit 2: a bug hidden as input."""
+
+    def buggy(args: object) -> int:
+        raise error
+
+    monkeypatch.setattr(commands, "cmd_simulate", buggy)
+    assert main(["simulate", "--scenario", "state-tracking", "--dry-run"]) == EXIT_BUG == 70
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines[0] == "Traceback (most recent call last):"
+    assert lines[-2] == f"{type(error).__name__}: {error}" and "in buggy" in "\n".join(lines)
+    assert lines[-1] == (
+        f"tailsitter: internal error: this is a bug in tailsitter-mrac {project_version()}; please report it "
+        "with the command and the traceback above"
+    )
+    assert not any(line.startswith("tailsitter: error:") for line in lines)
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ("plant.m=abc", "plant.m is Real"),
+        ("plant.m", "--set 'plant.m': expected NAME=VALUE, e.g. --set plant.m=2.5"),
+        ("plnt.m=1", "--set plnt.m: no component 'plnt'"),
+    ],
+)
+def test_a_bad_set_is_still_one_line_with_exit_2(value: str, message: str, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["simulate", "--scenario", "state-tracking", "--engine", "inprocess", "--dry-run", "--set", value]
+    assert main(argv) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tailsitter: error: ") and message in lines[0], lines

@@ -122,6 +122,15 @@ def test_each_valid_value_passes(option: str, valid: str, tmp_path: Path, capsys
         (["engines", "--tolerance", "-1"], ["--tolerance", ">= 0"]),
         (["validate", "--stop-time", "inf"], ["--stop-time"]),
         (["export-ssp", "--out", ""], ["--out", "empty"]),
+        # issue #23: each of these was a traceback once OSError/KeyError stopped being taken for user errors
+        (["simulate", "--dry-run", "--system", "x" * 5000], ["--system", "(5000 characters)", "File name too long"]),
+        (["simulate", "--dry-run", "--system", ""], ["--system", "must name a system file, not an empty string"]),
+        (["engines", "--system", "a\0b"], ["--system", "NUL character"]),
+        (["build", "--only", "Nope"], ["--only", "invalid choice: 'Nope'", "'QuadBiplane'"]),
+        (["validate", "nowhere.fmu"], ["argument fmu: 'nowhere.fmu': no such FMU file"]),
+        (["validate", __file__], ["argument fmu:", "is not an FMU (not a ZIP archive, or unreadable)"]),
+        (["simulate", "--dry-run", "--out", f"{__file__}/r"], ["--out", f"cannot be created: {__file__} is a file"]),
+        (["build", "--out", f"{__file__}/d"], ["--out", f"cannot be created: {__file__} is a file"]),
     ],
 )
 def test_known_bad_values_name_the_option(
@@ -132,3 +141,19 @@ def test_known_bad_values_name_the_option(
     assert code == 2
     for needle in needles:
         assert needle in err, err
+
+
+def test_a_zip_without_a_model_description_is_not_an_fmu(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import zipfile
+
+    monkeypatch.chdir(tmp_path)
+    with zipfile.ZipFile("Fake.fmu", "w") as archive:
+        archive.writestr("readme.txt", "not an FMU")
+    code, err = _run(["validate", "Fake.fmu"], capsys)
+    assert code == 2
+    assert err == (
+        "tailsitter: error: argument fmu: 'Fake.fmu' is not an FMU (no modelDescription.xml) "
+        "(see tailsitter validate --help)\n"
+    )

@@ -1,8 +1,10 @@
 """The ``tailsitter`` command line: build the FMUs, simulate, compare laws, validate, export.
 
-Every error meant for the user is printed as one line (``tailsitter: error: ...``) with exit status 2, never
-as a traceback; ``simulate`` exits 0 when its run completed (or an FMU ended it), 3 when the run stopped
-early (its cause on stderr, its results kept), 130 on Ctrl-C.
+Every error meant for the user (:class:`~cosim.core.errors.TailsitterError`, or a :class:`BuildError` such as
+no C compiler) is printed as one line (``tailsitter: error: ...``) with exit status 2, never as a traceback;
+``simulate`` exits 0 when its run completed (or an FMU ended it), 3 when the run stopped early (its cause on
+stderr, its results kept), 130 on Ctrl-C. Any other exception is a bug: its traceback, then one line asking
+for a report, with exit status 70 (EX_SOFTWARE of sysexits.h).
 """
 
 from __future__ import annotations
@@ -15,9 +17,11 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import sys  # noqa: E402
+import traceback  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
 
 from fmus.packaging.build import BuildError  # noqa: E402
+from fmus.packaging.catalog import CATALOG  # noqa: E402
 
 from ..core.errors import TailsitterError  # noqa: E402
 from . import commands as c  # noqa: E402
@@ -26,11 +30,17 @@ from .options import (  # noqa: E402
     add_loop_options,
     add_run_options,
     file_path,
+    fmu_file,
     folder,
     non_negative,
+    out_folder,
     positive_seconds,
     run_count,
+    system_source,
 )
+
+#: The models ``build --only`` takes (fmus.packaging.CATALOG).
+MODELS = tuple(s.model_identifier for s in CATALOG)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -39,8 +49,8 @@ def parser() -> argparse.ArgumentParser:
     sub = top.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     p = sub.add_parser("build", help="build every FMU into a folder and validate it")
-    p.add_argument("--out", default="dist", type=folder, help="destination folder (default: dist)")
-    p.add_argument("--only", nargs="*", help="model identifiers to build (default: all)")
+    p.add_argument("--out", default="dist", type=out_folder, help="destination folder (default: dist)")
+    p.add_argument("--only", nargs="*", choices=MODELS, metavar="MODEL", help=f"models to build: {', '.join(MODELS)}")
     p.add_argument(
         "--embed-python",
         action="store_true",
@@ -55,7 +65,12 @@ def parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("simulate", help="co-simulate a scenario or a system of FMUs")
     p.add_argument("--scenario", default=None, help="paper scenario: state-tracking (Sec V.A) or output-tracking (V.B)")
-    p.add_argument("--system", default=None, help="built-in system (closed-loop, open-loop) or a JSON system file")
+    p.add_argument(
+        "--system",
+        default=None,
+        type=system_source,
+        help="built-in system (closed-loop, open-loop) or a JSON system file",
+    )
     p.add_argument("--law", default=None, help="adaptive law of the controller (mrac, mrac-pp, ...)")
     p.add_argument("--build", action="store_true", help="rebuild the FMUs first")
     add_run_options(p, out="results")
@@ -90,7 +105,7 @@ def parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("validate", help="fmpy validate, fmutool -check and a run of each FMU alone, as a table")
     p.add_argument("--fmus", default="dist", type=folder, help="folder of the FMUs (default: dist)")
-    p.add_argument("fmu", nargs="*", help="FMU files (default: every .fmu in --fmus)")
+    p.add_argument("fmu", nargs="*", type=fmu_file, help="FMU files (default: every .fmu in --fmus)")
     p.add_argument(
         "--stop-time", type=positive_seconds, default=0.1, help="horizon of the run alone [s] (default: 0.1)"
     )
@@ -129,15 +144,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.argv = argv[1:]
     try:
         return int(args.func(args))
-    except TailsitterError as exc:
+    except (TailsitterError, BuildError) as exc:  # BuildError: no C compiler, an FMU that does not validate
         print(f"tailsitter: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("tailsitter: interrupted", file=sys.stderr)
         return 130
-    except (OSError, ValueError, KeyError, BuildError) as exc:
-        print(f"tailsitter: error: {_one_line(exc)}", file=sys.stderr)
-        return 2
+    except Exception:  # noqa: BLE001 - a bug: shown whole, never as if the user had erred
+        traceback.print_exc()
+        print(bug_line(), file=sys.stderr)
+        return EXIT_BUG
+
+
+#: Exit status of an unexpected exception (EX_SOFTWARE, sysexits.h): not 2, which says the input was wrong.
+EXIT_BUG = 70
+
+
+def bug_line() -> str:
+    """The last line after the traceback of an unexpected exception: it is a bug to report, with the version."""
+    from ..provenance import project_version
+
+    return (
+        f"tailsitter: internal error: this is a bug in tailsitter-mrac {project_version()}; please report it "
+        "with the command and the traceback above"
+    )
 
 
 def _one_line(exc: BaseException) -> str:

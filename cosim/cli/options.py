@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
@@ -99,6 +101,40 @@ def file_path(text: str) -> str:
     return text
 
 
+def out_folder(text: str) -> str:
+    """A folder to write into: :func:`folder`, and its nearest existing ancestor a folder one may write in."""
+    path = Path(folder(text)).absolute()
+    for parent in (path, *path.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise argparse.ArgumentTypeError(f"{_short(text)} cannot be created: {parent} is a file")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise argparse.ArgumentTypeError(f"{_short(text)}: no permission to write in {parent}")
+            break
+    return text
+
+
+def fmu_file(text: str) -> str:
+    """An existing FMU file: a ZIP archive with a modelDescription.xml (FMI 2.0 section 2.1)."""
+    path = _path(text, "FMU file")
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(f"{_short(text)}: no such FMU file")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            archive.getinfo("modelDescription.xml")
+    except (zipfile.BadZipFile, OSError):
+        raise argparse.ArgumentTypeError(f"{_short(text)} is not an FMU (not a ZIP archive, or unreadable)") from None
+    except KeyError:
+        raise argparse.ArgumentTypeError(f"{_short(text)} is not an FMU (no modelDescription.xml)") from None
+    return text
+
+
+def system_source(text: str) -> str:
+    """``--system``: a built-in system's name or a JSON system file's path (whether it exists is checked on use)."""
+    _path(text, "system file")
+    return text
+
+
 def assignments(items: Sequence[str], flag: str, example: str) -> dict[str, str]:
     """``NAME=VALUE`` items as a dict; a one-line error naming ``flag`` for anything else."""
     out: dict[str, str] = {}
@@ -131,7 +167,7 @@ def add_run_options(
     p.add_argument("--max-abs", action="append", default=[], metavar="COLUMN=LIMIT", help="stop if |column| > limit")
     p.add_argument("--stop-on-ground", action="store_true", help="stop when plant.z > 0 after take-off")
     p.add_argument("--engine", default="fmu", choices=["fmu", "inprocess"], help="FMUs through FMI, or in-process")
-    p.add_argument("--out", default=out, type=folder, help=f"results folder (default: {out})")
+    p.add_argument("--out", default=out, type=out_folder, help=f"results folder (default: {out})")
     p.add_argument("--dry-run", action="store_true", help="check every option, the system and the FMUs; run nothing")
 
 
@@ -193,6 +229,11 @@ def disturbances(args: argparse.Namespace) -> Disturbances:
 def add_loop_options(p: argparse.ArgumentParser, stop_help: str) -> None:
     """The options of the commands that take a whole loop (export-ssp, engines, container)."""
     p.add_argument("--scenario", default=None, help="paper scenario (default: state-tracking unless --system)")
-    p.add_argument("--system", default=None, help="built-in system (closed-loop, open-loop) or a JSON system file")
+    p.add_argument(
+        "--system",
+        default=None,
+        type=system_source,
+        help="built-in system (closed-loop, open-loop) or a JSON system file",
+    )
     p.add_argument("--law", default=None, help="adaptive law of the controller (mrac, mrac-pp, ...)")
     add_model_options(p, stop_help)
