@@ -281,8 +281,11 @@ def write_provenance(out: Path, system: System, fmu_dir: Path, engine: str = "fm
 
     files = {name: fmu_path(entry, fmu_dir).absolute() for name, entry in system.components.items()}
     record = run_record(files, engine, stale_allowed=allow_stale)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
+    except OSError as exc:  # the results folder the user named cannot be written: before any work is done
+        raise TailsitterError(f"--out {out}: cannot write the results folder ({exc.strerror or exc})") from None
     return record
 
 
