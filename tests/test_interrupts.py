@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 
 from cosim.core.results import Results
+from cosim.core.stops import catch_sigint, restore_sigint
 
 STEP = 0.001
 
@@ -74,3 +76,56 @@ def test_sigint_writes_csv_and_metrics_and_exits_non_zero(fmu_dir: Path, tmp_pat
     assert metrics["completed"] is False
     assert metrics["stop_reason"].startswith("interrupted by SIGINT")
     assert metrics["final_time"] == r.time[-1]
+
+
+def _deliver_sigint() -> None:
+    """Send SIGINT to this process and let Python run its handler (at the next bytecode boundaries)."""
+    os.kill(os.getpid(), signal.SIGINT)
+    for _ in range(1000):
+        pass
+
+
+def test_sigint_in_initialization_ends_the_run_at_its_start() -> None:
+    """A Ctrl-C while the units initialize (a controller's design takes seconds) never lands in a model's code:
+    the run ends at t_0 with its one row and the reason, the caller's handler back in place."""
+    from cosim import runner
+
+    before = signal.getsignal(signal.SIGINT)
+    run = runner.prepare(system="open-loop", stop_time=1.0)
+    with runner.make_kernel(run.system, Path("none"), engine="inprocess") as kernel:
+        unit = kernel.units["plant"]
+        leave = unit.exit_initialization
+
+        def leave_with_sigint() -> None:
+            _deliver_sigint()
+            leave()
+
+        unit.exit_initialization = leave_with_sigint  # type: ignore[method-assign]
+        try:
+            r = kernel.run(1.0, 0.01)
+        except KeyboardInterrupt:  # not raised through pytest, which would end the session
+            pytest.fail("SIGINT in initialization raised KeyboardInterrupt inside the model's call")
+    assert r.stop.kind == "interrupted" and r.stop_reason == "interrupted by SIGINT at t = 0 s"
+    assert list(r.time) == [0.0] and r["plant.z"][0] == 0.0
+    assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_sigint_reaches_every_catcher_and_one_caught_before_a_catcher_is_in_its_flag() -> None:
+    """Nested catchers (compare's around its runs, the kernel's in each): one SIGINT sets both flags, and one the
+    outer caught between two runs is in the next run's flag from its start, so that run stops at once."""
+    before = signal.getsignal(signal.SIGINT)
+    outer: list[bool] = []
+    replaced = catch_sigint(outer)
+    try:
+        first: list[bool] = []
+        previous = catch_sigint(first)
+        _deliver_sigint()
+        restore_sigint(previous)
+        assert first == [True] and outer == [True]
+        second: list[bool] = []
+        previous = catch_sigint(second)
+        assert second == [True]  # caught by the outer catcher before this one was on
+        restore_sigint(previous)
+    finally:
+        restore_sigint(replaced)
+    assert signal.getsignal(signal.SIGINT) is before

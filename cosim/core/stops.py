@@ -143,14 +143,41 @@ def _component(column: str | None) -> str | None:
     return column.partition(".")[0] if column else None
 
 
+class _SigintFlag:
+    """A SIGINT handler that appends to its flag, and to the flags of the catchers it is nested in."""
+
+    def __init__(self, flag: list[bool], outer: object) -> None:
+        self.flag, self.outer = flag, outer if isinstance(outer, _SigintFlag) else None
+
+    def __call__(self, signum: int, frame: object) -> None:
+        catcher: _SigintFlag | None = self
+        while catcher is not None:
+            catcher.flag.append(True)
+            catcher = catcher.outer
+
+    def caught(self) -> bool:
+        """Has a SIGINT arrived while this catcher or one it is nested in was on?"""
+        return bool(self.flag) or (self.outer is not None and self.outer.caught())
+
+
 def catch_sigint(flag: list[bool]) -> object:
-    """Turn SIGINT into a flag checked between steps (so it never lands inside an FMU's Python code)."""
+    """Turn SIGINT into a flag checked between steps (so it never lands inside an FMU's Python code).
+
+    Catchers nest: a SIGINT reaches the flag of every catcher on, and one caught by an outer catcher before an
+    inner one is on is already in the inner one's flag (a command running several runs stops the next one at
+    once). Returns the handler replaced, for :func:`restore_sigint` (None off the main thread: nothing caught).
+    """
     import signal
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         return None
-    return signal.signal(signal.SIGINT, lambda signum, frame: flag.append(True))
+    previous = signal.getsignal(signal.SIGINT)
+    handler = _SigintFlag(flag, previous)
+    if handler.outer is not None and handler.outer.caught():
+        flag.append(True)
+    signal.signal(signal.SIGINT, handler)
+    return previous
 
 
 def restore_sigint(previous: object) -> None:
