@@ -33,7 +33,7 @@ H = 0.01
 
 
 class Instance:
-    def __init__(self, path: Path, workdir: Path, name: str) -> None:
+    def __init__(self, path: Path, workdir: Path, name: str, **extra: float | str) -> None:
         md = read_model_description(str(path))
         self.md = md
         unzip = extract(str(path), unzipdir=str(workdir / name))
@@ -43,9 +43,9 @@ class Instance:
         self.vrs = {v.name: (v.valueReference, v.type) for v in md.modelVariables}
         self.outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
         self.fmu.instantiate()
-        self.initialize()
+        self.initialize(**extra)
 
-    def initialize(self, **extra: float) -> None:
+    def initialize(self, **extra: float | str) -> None:
         settings = {**SETTINGS[self.md.coSimulation.modelIdentifier], **extra}
         for key, value in settings.items():
             vr, kind = self.vrs[key]
@@ -161,7 +161,8 @@ def test_state_is_the_models_evolving_state_and_small(spec) -> None:
         s.get_real(outputs)
         s.do_step(k * H, H)
     state = s._get_fmu_state()
-    assert set(state) == {"values", "adapter", "model"}
+    assert state.owner == (spec.model_identifier, "fmus") and state.values == s.values
+    assert state.adapter == {"_dirty": True, "_ready": True, "_initialized": True, "start_time": 0.0, "refusal": None}
     expected = {
         "QuadBiplane": lambda m: isinstance(m, list) and len(m) == 8,  # x_p and the wind of the last step
         "Reference": lambda m: isinstance(m, float) and m == pytest.approx(20 * H),
@@ -176,14 +177,15 @@ def test_state_is_the_models_evolving_state_and_small(spec) -> None:
     #: Models that declare no state: every attribute they added, deep-copied (PortSlave.model_state's default).
     copied = {"Wind": {"field", "time"}, "Sensors": {"model"}, "Motors": {"motors"}}
     if spec.model_identifier in copied:
-        assert set(state["model"]) == copied[spec.model_identifier]
+        added = {k for k in vars(s) if k not in s._fixed_attributes}
+        assert set(state.model) == added and copied[spec.model_identifier] <= added
     else:
-        assert expected[spec.model_identifier](state["model"]), state["model"]
+        assert expected[spec.model_identifier](state.model), state.model
     blob = s._fmu_state_to_bytes(state)
-    if spec.model_identifier not in copied:
-        assert len(blob) < 2048, f"{len(blob)} bytes"
+    if spec.model_identifier not in copied:  # the design matrices (~22 kB) are not in it
+        assert len(blob) < 4096, f"{len(blob)} bytes"  # JSON: repr of ~120 floats for the controller, 2.1 kB
     # the serialized state restores every port value, and continues as the original
-    assert s._fmu_state_from_bytes(blob)["values"] == state["values"]
+    assert s._fmu_state_from_bytes(blob).values == state.values
     after = []
     for k in range(20, 25):
         after.append(s.get_real(outputs))
@@ -194,3 +196,37 @@ def test_state_is_the_models_evolving_state_and_small(spec) -> None:
         again.append(s.get_real(outputs))
         s.do_step(k * H, H)
     assert again == after
+
+
+def _bits(rows: np.ndarray) -> bytes:
+    return np.ascontiguousarray(rows, dtype=np.float64).tobytes()
+
+
+@pytest.mark.parametrize(
+    ("ident", "extra"),
+    [("MRACController", {"law": law}) for law in ("mrac", "mrac-pp", "mrac-output", "mrac-pp-output")]
+    + [("QuadBiplane", {})],
+    ids=["mrac", "mrac-pp", "mrac-output", "mrac-pp-output", "plant"],
+)
+def test_a_deserialized_state_continues_the_run_to_the_bit(fmu_dir: Path, tmp_path: Path, ident: str, extra) -> None:  # noqa: ANN001
+    """Serialized at step 10, deserialized into a fresh instance: its next 20 steps are the uninterrupted run's bytes.
+
+    The controller under each of its laws (state laws (7)-(8), (23), (29)-(30); output laws), and the plant.
+    """
+    path = fmu_dir / f"{ident}.fmu"
+    a = Instance(path, tmp_path, "a", **extra)
+    a.run(0, 10)  # 0.3 s in all: the output laws leave the constraint set at 0.39 s with these inputs
+    state = a.fmu.getFMUstate()
+    blob = a.fmu.serializeFMUstate(state)
+    a.fmu.freeFMUstate(state)
+    first = a.run(10, 20)
+    a.close()
+    b = Instance(path, tmp_path, "b", **extra)  # the one live instance: a refusal would be fmi2Error here
+    b.run(0, 3)  # elsewhere in its own run
+    restored = b.fmu.deSerializeFMUstate(blob)
+    b.fmu.setFMUstate(restored)
+    b.fmu.freeFMUstate(restored)
+    again = b.run(10, 20)
+    b.close()
+    assert _bits(again) == _bits(first)
+    assert np.max(np.abs(first[-1] - first[0])) > 0, "the state did not move: the test would prove nothing"

@@ -5,18 +5,23 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import pickle
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+from fmi_drive import Driven
 from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from strings_probe import status_of
 
 from cosim.core.fmi import logging_callbacks
+from fmus.common.state_format import MAX_BYTES
 from fmus.packaging import CATALOG
 
 #: Each instance's log, by instance name: (status, text).
@@ -149,3 +154,215 @@ def test_the_cli_reports_a_trajectory_with_percent_signs_in_one_line(fmu_dir: Pa
         assert proc.returncode == 2 and len(lines) == 1, (proc.returncode, proc.stderr[-2000:])
         assert lines[0].startswith("tailsitter: error: ") and "Traceback" not in proc.stderr
         assert f"trajectory = {value!r} is neither a trajectory name" in lines[0], lines[0]
+
+
+# ------------------------------------------------------------------ hostile FMU states (fmi2DeSerializeFMUstate)
+STEP = 0.01
+#: Inputs that move the controller's state (its gains, reference and transient models).
+CONTROLLER = {"law": "mrac-pp", "theta": 1.5707963267948966, "z_user": -0.5, "vz_user": -0.4, "x_user": 0.2}
+
+
+class _Payload:
+    """A pickle that creates ``marker`` when it is unpickled (what pickle.loads of a state did: code ran)."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = marker
+
+    def __reduce__(self):  # noqa: ANN204
+        return (Path.touch, (self.marker,))
+
+
+def _driven(fmu_dir: Path, workdir: Path, ident: str, name: str, parameters: dict) -> Driven:
+    d = Driven(fmu_dir / f"{ident}.fmu", workdir, name)
+    d.start(parameters)
+    return d
+
+
+def _steps(d: Driven, k0: int, n: int) -> bytes:
+    """The outputs after each of n steps from step k0, as bytes (equal bytes: equal to the bit)."""
+    outputs = [v.name for v in d.vars.values() if v.causality == "output" and v.type == "Real"]
+    rows = []
+    for k in range(k0, k0 + n):
+        d.fmu.doStep(k * STEP, STEP)
+        rows.extend(d.get(outputs))
+    return np.array(rows).tobytes()
+
+
+def _serialized(d: Driven) -> bytes:
+    state = d.fmu.getFMUstate()
+    blob = d.fmu.serializeFMUstate(state)
+    d.fmu.freeFMUstate(state)
+    return bytes(blob)
+
+
+def _hostile(controller: bytes, plant: bytes, marker: Path) -> dict[str, tuple[bytes, str]]:
+    """Blobs a host may hand the controller, and what its refusal says."""
+    doc = json.loads(controller)
+    version, build, typed = dict(doc, version=2), dict(doc, build="ts_controller_0000000000"), json.loads(controller)
+    typed["state"]["values"]["x"] = "12.5"
+    return {
+        "truncated": (controller[: len(controller) // 2], "the blob is not JSON ("),
+        "one byte": (
+            controller[:1],
+            "the blob is not JSON (Expecting property name enclosed in double quotes at byte 1)",
+        ),
+        "empty": (b"", "the blob is not JSON (Expecting value at byte 0)"),
+        "oversized": (
+            b" " * (MAX_BYTES + 1),
+            f"the blob has {MAX_BYTES + 1} bytes, more than the limit of {MAX_BYTES}",
+        ),
+        "random bytes": (bytes(range(7, 256, 3)), "the blob is not UTF-8 text (byte "),
+        "wrong version": (json.dumps(version).encode(), "the blob is of format version 2; this FMU reads 1"),
+        "the plant's state": (plant, "the blob is a state of 'QuadBiplane', not of MRACController"),
+        "another build": (json.dumps(build).encode(), "a state moves only between builds of the same sources"),
+        "a pickle": (pickle.dumps(_Payload(marker)), "the blob is a pickle (the format of earlier builds)"),
+        "a protocol-0 pickle": (f"cpathlib\nPath\n(S'{marker}'\ntR.".encode(), "the blob is not JSON"),
+        "NaN in JSON": (controller.replace(b'"x":', b'"x":NaN,"_":', 1), "NaN is not JSON"),
+        "deep": (b"[" * 100_000, "the blob nests values too deep"),
+        "a string for a Real": (json.dumps(typed).encode(), "the state's x = '12.5' is not a Real"),
+    }
+
+
+def test_hostile_state_blobs_give_fmi2_error_and_the_run_goes_on(fmu_dir: Path, tmp_path: Path) -> None:
+    """Each blob: fmi2DeSerializeFMUstate fails with fmi2Error and says why; no code runs; the run continues.
+
+    The controller, the one live instance of its FMU, steps between the refusals: its 20 steps after them are
+    the bytes of an undisturbed run.
+    """
+    plant = _driven(fmu_dir, tmp_path, "QuadBiplane", "plant", {"T_upper": 10.0, "vx0": 3.0})
+    _steps(plant, 0, 5)
+    plant_blob = _serialized(plant)
+    plant.free()
+    calm = _driven(fmu_dir, tmp_path, "MRACController", "calm", CONTROLLER)
+    _steps(calm, 0, 10)
+    blob = _serialized(calm)
+    expected = _steps(calm, 10, 20)
+    calm.free()
+    marker = tmp_path / "pickle-ran"
+    c = _driven(fmu_dir, tmp_path, "MRACController", "c", CONTROLLER)
+    try:
+        _steps(c, 0, 10)
+        for case, (hostile, reason) in _hostile(blob, plant_blob, marker).items():
+            with pytest.raises(FMICallException) as info:
+                c.fmu.deSerializeFMUstate(hostile)
+            assert info.value.status == 3, case  # fmi2Error, not fmi2Fatal
+            errors = [text for level, text in c.log if level == "error"]
+            assert errors[-1].startswith("MRACController: fmi2DeSerializeFMUstate refused: "), (case, errors[-1:])
+            assert reason in errors[-1], (case, errors[-1])
+            assert "\n" not in errors[-1]
+            c.log.clear()
+        assert not marker.exists()  # the pickle's code never ran
+        assert _steps(c, 10, 20) == expected
+    finally:
+        c.free()
+
+
+def test_a_state_that_does_not_fit_the_model_is_refused_when_set_and_the_run_goes_on(
+    fmu_dir: Path, tmp_path: Path
+) -> None:
+    """A well-formed blob whose model state is not the controller's shape (44 gains): fmi2SetFMUstate refuses it."""
+    twin = _driven(fmu_dir, tmp_path, "MRACController", "twin", CONTROLLER)
+    _steps(twin, 0, 10)
+    expected = _steps(twin, 10, 5)
+    twin.free()
+    c = _driven(fmu_dir, tmp_path, "MRACController", "c", CONTROLLER)
+    try:
+        _steps(c, 0, 10)
+        doc = json.loads(_serialized(c))
+        doc["state"]["model"]["controller"]["k"].pop()
+        state = c.fmu.deSerializeFMUstate(json.dumps(doc).encode())  # the format and values are fine
+        with pytest.raises(FMICallException) as info:
+            c.fmu.setFMUstate(state)
+        assert info.value.status == 3
+        assert [text for level, text in c.log if level == "error"] == [
+            "MRACController: fmi2SetFMUstate refused: model['controller']['k']: expected a list of 45 items; "
+            "the instance keeps its state"
+        ]
+        c.fmu.freeFMUstate(state)
+        assert _steps(c, 10, 5) == expected
+    finally:
+        c.free()
+
+
+def test_with_two_instances_a_refused_blob_fails_when_set(fmu_dir: Path, tmp_path: Path) -> None:
+    """pythonfmu deserializes on the FMU's class: with two live instances the refusal comes at fmi2SetFMUstate.
+
+    The FMU cannot tell which instance asked, so it tells neither; serialized, the refused state is empty.
+    """
+    a = _driven(fmu_dir, tmp_path, "Reference", "a", {})
+    b = _driven(fmu_dir, tmp_path, "Reference", "b", {})
+    try:
+        state = a.fmu.deSerializeFMUstate(b"not a state")
+        with pytest.raises(FMICallException) as info:
+            a.fmu.setFMUstate(state)
+        assert info.value.status == 3
+        assert [text for level, text in a.log if level == "error"] == [
+            "Reference: fmi2SetFMUstate refused: the blob is not JSON (Expecting value at byte 0); "
+            "the instance keeps its state"
+        ]
+        assert not [text for level, text in b.log if level == "error"]  # never told to the other instance
+        assert a.fmu.serializeFMUstate(state) == b""
+        a.fmu.freeFMUstate(state)
+        a.fmu.doStep(0.0, STEP)
+    finally:
+        b.free()
+        a.free()
+
+
+@pytest.fixture(scope="module")
+def reference(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201 - (Driven, blob)
+    d = _driven(fmu_dir, tmp_path_factory.mktemp("ref"), "Reference", "fuzzed", {"trajectory": "output-tracking"})
+    _steps(d, 0, 3)
+    yield d, _serialized(d)
+    d.free()
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_random_and_mutated_blobs_never_make_the_fmu_fail_worse_than_fmi2_error(reference, data) -> None:  # noqa: ANN001
+    """Random bytes are refused (fmi2Error); a valid blob cut or with a byte changed is refused or restored.
+
+    Either way the instance steps on (fmi2OK): never fmi2Fatal, never a crash.
+    """
+    d, blob = reference
+    kind = data.draw(st.sampled_from(["random", "cut", "byte"]))
+    if kind == "random":
+        hostile = data.draw(st.binary(max_size=300))
+    elif kind == "cut":
+        hostile = blob[: data.draw(st.integers(0, len(blob) - 1))]
+    else:
+        at = data.draw(st.integers(0, len(blob) - 1))
+        hostile = blob[:at] + bytes([data.draw(st.integers(0, 255))]) + blob[at + 1 :]
+    d.log.clear()
+    statuses = [status_of(d.fmu.deSerializeFMUstate, hostile)]
+    if statuses[0] == 0:
+        state = d.fmu.deSerializeFMUstate(hostile)
+        statuses.append(status_of(d.fmu.setFMUstate, state))
+        d.fmu.freeFMUstate(state)
+    else:
+        assert [level for level, _ in d.log] == ["error"], d.log
+    if kind in ("random", "cut") and hostile != blob:
+        assert statuses[0] == 3 or hostile.strip() == blob.strip(), (hostile[:80], d.log)
+    assert set(statuses) <= {0, 3}, (statuses, d.log)
+    assert status_of(d.fmu.doStep, 1.0, STEP) == 0, d.log
+
+
+# ------------------------------------------------------------------ the trajectory file, through the FMU
+def test_the_reference_fmu_reads_a_relative_path_in_its_resources_only(
+    fmu_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """traj.csv in the host's working directory is not read; ../ out of the resources is refused (fmi2Error)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "traj.csv").write_text("time,x_user,z_user\n0,0,0\n10,5,-1\n")
+    for spec, says in (
+        ("traj.csv", "is neither a trajectory name nor a file in the FMU's resources folder"),
+        ("../../traj.csv", "leads out of the FMU's resources folder"),
+    ):
+        d = Driven(fmu_dir / "Reference.fmu", tmp_path / "unzip", "ref")
+        d.set({"trajectory": spec})
+        d.fmu.setupExperiment(startTime=0.0)
+        d.fmu.enterInitializationMode()
+        assert status_of(d.fmu.exitInitializationMode) == 3
+        errors = [text for level, text in d.log if level == "error"]
+        assert errors and errors[0].startswith(f"Reference: trajectory = {spec!r} {says}"), errors
+        d.free(terminate=False)

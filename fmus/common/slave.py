@@ -20,13 +20,14 @@ evaluation; the name lookups of a batch are made once and kept (the master
 sends the same batch at every step), so a call costs about what pythonfmu's
 own round trip costs (bench/pythonfmu_floor.py).
 
-FMU state (fmi2GetFMUstate / fmi2SetFMUstate / serialization) saves the port
+FMU state (fmi2GetFMUstate / fmi2SetFMUstate / serialization, :mod:`.fmu_state`) saves the port
 values, the adapter's flags and the model's evolving state, which each model
 declares with :meth:`PortSlave.model_state` / :meth:`PortSlave.set_model_state`
 (integrator state, adaptive gains, reference-model states: plain numbers and
 lists, not the model's design); a model that declares none has every attribute
-it added after ``PortSlave.__init__`` deep-copied instead; serialization uses pickle, so a state
-deserializes into an instance of the same FMU build.
+it added after ``PortSlave.__init__`` deep-copied instead. A serialized state is
+data only (:mod:`.state_format`: JSON with a schema, never pickle), read only by
+instances of the same FMU build, and checked against the live model when set.
 """
 
 from __future__ import annotations
@@ -34,7 +35,6 @@ from __future__ import annotations
 import copy
 import math
 import operator
-import pickle
 import re
 import warnings
 from collections.abc import Callable
@@ -44,6 +44,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
+from .fmu_state import FmuStateMixin
 from .ports import INPUT, OUTPUT, PARAMETER, Port, Value
 
 #: Magnitude beyond which a failed step names an input or output as a suspect (:meth:`PortSlave._suspects`).
@@ -87,7 +88,7 @@ def _values_of(names: tuple[str, ...]) -> Callable[[dict[str, Value]], tuple] | 
     return operator.itemgetter(*names)
 
 
-class PortSlave(Fmi2Slave):
+class PortSlave(FmuStateMixin, Fmi2Slave):
     """Registers ``PORTS`` with pythonfmu and maps FMI calls to the model hooks."""
 
     PORTS: ClassVar[tuple[Port, ...]] = ()
@@ -114,6 +115,7 @@ class PortSlave(Fmi2Slave):
         self.start_time = 0.0
         for port in self.PORTS:
             self._register(port)
+        self._track_instance()
         # Everything set so far belongs to pythonfmu or this adapter; later attributes are the model's.
         self._fixed_attributes = frozenset(self.__dict__) | {"_fixed_attributes"}
 
@@ -345,42 +347,3 @@ class PortSlave(Fmi2Slave):
 
     def set_string(self, vrs: list[int], values: list[str]) -> None:
         self._set(vrs, values, str)  # type: ignore[arg-type]
-
-    # -------------------------------------------------------------- FMU state
-    _ADAPTER_STATE = ("_dirty", "_ready", "_initialized", "start_time", "refusal")
-
-    def _get_fmu_state(self) -> dict[str, Any]:
-        """Every port value, the adapter's flags and the model's evolving state (:meth:`model_state`)."""
-        return {
-            "values": dict(self.values),
-            "adapter": {k: getattr(self, k) for k in self._ADAPTER_STATE},
-            "model": self.model_state() if self._ready else None,
-        }
-
-    def _set_fmu_state(self, state: dict[str, Any]) -> None:
-        saved = state["values"]
-        parameters = self._parameters_of
-        same = self._ready and parameters(self.values) == parameters(saved)
-        self.values.clear()  # keep the dictionary: the registered getters hold it
-        self.values.update(saved)
-        if state["model"] is not None and not same:  # a model built from other parameters: build it again
-            self._ready, self.refusal = False, None
-            self._ensure_ready()
-        for k, v in state["adapter"].items():
-            setattr(self, k, v)
-        if state["model"] is not None:
-            self.set_model_state(state["model"])
-        self._dirty = True
-
-    @classmethod
-    def _fmu_state_to_bytes(cls, state: dict[str, Any]) -> bytes:
-        """The state, pickled, without the parameters that hold their start values (most of them)."""
-        starts = {p.name: p.start for p in cls.PORTS if p.causality == PARAMETER}
-        values = {k: v for k, v in state["values"].items() if k not in starts or v != starts[k]}
-        return pickle.dumps({**state, "values": values}, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @classmethod
-    def _fmu_state_from_bytes(cls, state: bytes) -> dict[str, Any]:
-        loaded = pickle.loads(state)  # noqa: S301 - bytes this FMU serialized itself
-        starts = {p.name: p.start for p in cls.PORTS if p.causality == PARAMETER}
-        return {**loaded, "values": {**starts, **loaded["values"]}}
