@@ -147,15 +147,62 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if args.engine == "fmu":
         _build_missing(system, fmu_dir, allow_stale=args.allow_stale)
     out = Path(args.out)
+    compare.begin(out, runs)
     provenance = runner.write_provenance(out, system, fmu_dir, args.engine, args.allow_stale)
-    results = {}
-    for law, run in runs.items():
-        print(f"running {run.label} ...", file=sys.stderr)
-        results[law] = runner.simulate(
-            run, fmu_dir, args.coupling, max_abs, _progress_bar, args.engine, stop_on_ground=args.stop_on_ground
-        )
-    print(compare.report(runs, results, out, provenance))
+    records, results, refused, stop = _run_laws(args, runs, fmu_dir, max_abs, out)
+    print(compare.report(runs, results, out, provenance, records))
+    if stop is not None:
+        print(f"tailsitter: {stop}; the comparison of the runs so far is in {out}/", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if refused:
+        each = "; ".join(f"{law} refused: {msg}" for law, msg in refused.items())
+        raise TailsitterError(f"{each}; the other laws' results and the comparison are in {out}/")
     return 0
+
+
+def _run_laws(args: argparse.Namespace, runs: dict, fmu_dir: Path, max_abs: dict, out: Path):  # noqa: ANN202
+    """Run each law of ``compare``, its folder written as its run ends: (records, results, refused, SIGINT's stop).
+
+    A law refused (at initialization, or its system) is recorded with its message and the others run; SIGINT (a flag
+    from the first run to the last, so that it never lands inside a model's code) ends the run under way, kept
+    as its partial results, and the laws after it are recorded as not run.
+    """
+    from .. import runner
+    from ..core.stops import catch_sigint, restore_sigint
+    from ..paper import compare
+
+    records: dict[str, dict] = {}
+    results = {}
+    refused: dict[str, str] = {}
+    stop = None
+    caught: list[bool] = []
+    previous = catch_sigint(caught)
+    try:
+        for law, run in runs.items():
+            if stop is not None or caught:
+                records[law] = compare.not_run(run, "not run: the command was interrupted (SIGINT) before it")
+                stop = stop or "interrupted by SIGINT between two runs"
+                continue
+            print(f"running {run.label} ...", file=sys.stderr)
+            stream = compare.law_dir(out, law) / "results.csv"
+            try:
+                res = runner.simulate(
+                    run, fmu_dir, args.coupling, max_abs, _progress_bar, args.engine, stream, args.stop_on_ground
+                )
+            except TailsitterError as exc:
+                refused[law] = " | ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+                records[law] = compare.refused_law(out, law, run, refused[law])
+                print(f"tailsitter: {law} refused (its message at the end); the other laws still run", file=sys.stderr)
+                continue
+            results[law] = res
+            records[law] = compare.finish_law(out, law, run, res)
+            if res.stop is not None and res.stop.kind == "interrupted":
+                stop = str(res.stop)
+    finally:
+        restore_sigint(previous)  # a second Ctrl-C while the report is written ends the command at once
+    if caught and stop is None:  # after the last run's last step: every run is whole, the command still stops
+        stop = "interrupted by SIGINT after the last run"
+    return records, results, refused, stop
 
 
 def _prepare_loop(args: argparse.Namespace):  # noqa: ANN202 - returns a runner.Run

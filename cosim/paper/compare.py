@@ -1,49 +1,59 @@
-"""Compare the laws of a scenario: metrics side by side, the paper's numbers and claims, the deviations."""
+"""Compare the laws of a scenario: each run's folder as it ends, metrics side by side, the paper's numbers and
+claims (:mod:`cosim.paper.claims`), the deviations.
+
+A comparison folder ``out`` holds ``provenance.json`` (before any run); per law ``<law>/results.csv`` and
+``units.csv``, streamed as its run goes, then ``<law>/metrics.json`` once it ends, with ``"complete": false``
+for a run that did not reach its end, ``"cut_short"`` saying why when its end says nothing of its law (SIGINT, a
+write failure, a limit of the command) and ``"refused"`` for a law refused at initialization (no results);
+then the figures, ``comparison.md`` and, last, ``comparison.json``. Every JSON and markdown file is written
+under a temporary name and renamed, and :func:`begin` removes an earlier comparison's, so a folder without
+``comparison.json`` is one whose command did not finish, and a law folder without ``metrics.json`` one whose
+run did not end.
+"""
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+import os
+from collections.abc import Iterable
 from pathlib import Path
 
+import numpy as np
+
+from ..core.errors import TailsitterError
 from ..core.results import Results
+from ..core.stops import StopCause
 from ..runner import Run, figure_note, run_metrics, scenario_figures, stale_note
-from .metrics import PAPER_NUMBERS, TOUCHDOWN_TOLERANCE, metrics_table
+from .claims import (
+    OUTPUT_TRACKING_CLAIMS,
+    STATE_TRACKING_CLAIMS,
+    Claim,
+    output_tracking_claims,
+    span,
+    state_tracking_claims,
+)
+from .metrics import PAPER_NUMBERS, metrics_table
 from .scenario import Scenario
 
-#: Sec V.A claims, each checked on the two state-tracking runs.
-STATE_TRACKING_CLAIMS = (
-    "MRAC-PP keeps e^T M e below its bound over the whole run",
-    "MRAC-PP has a smaller L2 norm of the tracking error than classical MRAC",
-    "MRAC-PP has a smaller L-infinity norm of the tracking error than classical MRAC",
-    "classical MRAC violates the bound",
-    "classical MRAC's altitude goes below z = 0 and MRAC-PP's does not",
-)
+__all__ = [
+    "OUTPUT_TRACKING_CLAIMS",
+    "STATE_TRACKING_CLAIMS",
+    "Claim",
+    "begin",
+    "cut_short",
+    "finish_law",
+    "law_dir",
+    "not_run",
+    "output_tracking_claims",
+    "refused_law",
+    "report",
+    "state_tracking_claims",
+]
 
-
-#: Sec V.B claims, each checked on the two output-tracking runs.
-OUTPUT_TRACKING_CLAIMS = (
-    "MRAC-PP (Thm III.2) keeps e~^T M~ e~ below kappa^2 = 35 over the whole 95 s of (67)",
-    "no simulation with the classical law (Thm II.2) could be completed on (67)",
-    "the thrust does not exceed 40 N (Fig. 15)",
-)
-
-
-@dataclass
-class Claim:
-    """One claim of the paper and what the runs show."""
-
-    text: str
-    holds: bool | None
-    evidence: str
-
-    def line(self) -> str:
-        verdict = {True: "holds", False: "does NOT hold", None: "undecided"}[self.holds]
-        return f"- {self.text}: **{verdict}** ({self.evidence})"
-
-
-def _fmt(x: object) -> str:
-    return "n/a" if x is None else (f"{x:.4g}" if isinstance(x, float) else str(x))
+#: The files one comparison writes in a law's folder.
+LAW_FILES = ("results.csv", "units.csv", "metrics.json")
+#: The files a comparison writes at its top, last.
+REPORT_FILES = ("comparison.md", "comparison.json")
 
 
 def _values(values: dict) -> str:
@@ -54,87 +64,82 @@ def _values(values: dict) -> str:
     return "; ".join(f"{', '.join(keys)} = {value}" for value, keys in groups.items())
 
 
-def _span(m: dict) -> str:
-    return "completed" if m.get("completed") else f"stopped at t = {_fmt(m.get('final_time'))} s"
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``path`` under a temporary name in its folder, then rename it: a reader sees all of it or none."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
-def state_tracking_claims(mrac: dict, pp: dict) -> list[Claim]:
-    """Check the claims of Sec V.A on the metrics of a classical and a PP run."""
-    claims = []
-    pp_held = pp.get("bound_violated") is False and bool(pp.get("completed"))
-    claims.append(
-        Claim(
-            STATE_TRACKING_CLAIMS[0],
-            pp_held,
-            f"MRAC-PP {_span(pp)}, max e^T M e / bound = {_fmt(pp.get('bound_ratio_max'))}",
-        )
-    )
-    both = bool(mrac.get("completed")) and bool(pp.get("completed"))
-    for key, text in (("L2_error", STATE_TRACKING_CLAIMS[1]), ("Linf_error", STATE_TRACKING_CLAIMS[2])):
-        a, b = mrac.get(key), pp.get(key)
-        holds = None if (a is None or b is None or not both) else b < a
-        extra = "" if both else "; not comparable: a run did not complete"
-        if key == "L2_error" and pp.get("L2_rms_error") is not None and mrac.get("L2_rms_error") is not None:
-            extra = f", RMS {_fmt(pp['L2_rms_error'])} vs {_fmt(mrac['L2_rms_error'])}" + extra
-        claims.append(Claim(text, holds, f"PP {_fmt(b)} vs classical {_fmt(a)}{extra}"))
-    violated = mrac.get("bound_violated")
-    claims.append(
-        Claim(
-            STATE_TRACKING_CLAIMS[3],
-            None if violated is None else bool(violated),
-            f"classical {_span(mrac)}, max ratio {_fmt(mrac.get('bound_ratio_max'))}, "
-            f"first violation at {_fmt(mrac.get('first_violation_time'))} s",
-        )
-    )
-    claims.append(_below_ground_claim(mrac, pp))
-    return claims
+def law_dir(out: Path, law: str) -> Path:
+    """The folder of a law's run in ``out`` (a law's name is one path component, never a way out of ``out``)."""
+    if not law or law != Path(law).name or law.startswith(".") or "\\" in law:
+        raise TailsitterError(f"law {law!r}: a law's name must be a plain name, it names a folder in the comparison")
+    return out / law
 
 
-def _below_ground_claim(mrac: dict, pp: dict) -> Claim:
-    """Classical MRAC flies into the ground and MRAC-PP does not (in flight, beyond the touchdown tolerance).
+def begin(out: Path, laws: Iterable[str]) -> None:
+    """Make ``out`` and remove what an earlier comparison left there: its report and these laws' files."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name in REPORT_FILES:
+        (out / name).unlink(missing_ok=True)
+    for law in laws:
+        for name in LAW_FILES:
+            (law_dir(out, law) / name).unlink(missing_ok=True)
 
-    Decided from the runs that exist: a run that stopped is judged on the flight it made (a classical run
-    that diverges in the air before any descent did not go below ground).
+
+def cut_short(run: Run, stop: StopCause) -> str | None:
+    """Why a run's end says nothing of its law's flight, or None (it reached its end, or its flight ended it).
+
+    SIGINT and a failed write are not the law's; a limit is, if it is one of the scenario's runaway limits, not
+    if the command set it (``--max-abs``). A non-finite value, the ground and a refused step are the flight's.
     """
-    below_m, below_p = mrac.get("below_ground_in_flight"), pp.get("below_ground_in_flight")
-    holds = None if below_m is None or below_p is None else bool(below_m) and not bool(below_p)
-    tolerance = f"below -{TOUCHDOWN_TOLERANCE:g} m after take-off counts, a touchdown overshoot does not"
-
-    def flight(m: dict, name: str) -> str:
-        depth = m.get("depth_below_ground")
-        deepest = "never below z = 0" if not depth else f"at most {depth * 1000:.3g} mm below z = 0"
-        return f"{name} {_span(m)}, lowest altitude after take-off {_fmt(m.get('min_altitude'))} m ({deepest})"
-
-    return Claim(STATE_TRACKING_CLAIMS[4], holds, f"{flight(mrac, 'classical')}; {flight(pp, 'PP')}; {tolerance}")
+    if stop.kind in ("interrupted", "write-failed"):
+        return stop.message
+    if stop.kind == "limit":
+        ours = run.scenario.limits if run.scenario is not None else {}
+        if stop.variable not in ours or float(ours[stop.variable]) != stop.limit:
+            limit = f"|{stop.variable}| <= {stop.limit:g}"
+            return f"stopped by the command's limit {limit}, not a runaway limit of the scenario"
+    return None
 
 
-def output_tracking_claims(mrac: dict, pp: dict) -> list[Claim]:
-    """Check the claims of Sec V.B on the metrics of a classical and a PP output-tracking run."""
-    held_until = pp.get("first_violation_time") or pp.get("final_time")
-    pp_held = bool(pp.get("completed")) and pp.get("bound_violated") is False
-    claims = [
-        Claim(
-            OUTPUT_TRACKING_CLAIMS[0],
-            pp_held,
-            f"MRAC-PP {_span(pp)}; bound held until t = {_fmt(held_until)} s; {pp.get('stop_reason')}",
-        )
-    ]
-    claims.append(
-        Claim(
-            OUTPUT_TRACKING_CLAIMS[1],
-            not bool(mrac.get("completed")),
-            f"classical {_span(mrac)}: {mrac.get('stop_reason')}",
-        )
-    )
-    peak = pp.get("peak_thrust")
-    claims.append(
-        Claim(
-            OUTPUT_TRACKING_CLAIMS[2],
-            None if peak is None or not pp.get("completed") else peak <= 40.0,
-            f"peak T_upper + T_lower of MRAC-PP {_fmt(peak)} N" + ("" if pp.get("completed") else " (run incomplete)"),
-        )
-    )
-    return claims
+def law_record(run: Run, results: Results) -> dict:
+    """metrics.json of a law's run: its metrics and settings, whether it reached its end, its stop cause."""
+    assert results.stop is not None
+    m = run_metrics(run, results)
+    m.update(complete=bool(results.completed), cut_short=cut_short(run, results.stop), stop=results.stop.as_dict())
+    return m
+
+
+def finish_law(out: Path, law: str, run: Run, results: Results, streamed: bool = True) -> dict:
+    """Write a law's metrics.json (and its results.csv unless the run ``streamed`` it); return the record."""
+    folder = law_dir(out, law)
+    folder.mkdir(parents=True, exist_ok=True)
+    if not streamed:
+        results.write_csv(folder / "results.csv")
+    m = law_record(run, results)
+    write_atomic(folder / "metrics.json", json.dumps(m, indent=2) + "\n")
+    return m
+
+
+def not_run(run: Run, why: str) -> dict:
+    """The record of a law without results: ``why`` (``refused: ...``, ``not run: ...``)."""
+    stop = StopCause("refused", why)
+    m = run_metrics(run, Results(np.zeros(0), {}, completed=False, stop_reason=why, stop=stop))
+    m.pop("missing_columns", None)
+    m.update(complete=False, cut_short=why, stop=None)
+    return m
+
+
+def refused_law(out: Path, law: str, run: Run, message: str) -> dict:
+    """Write the metrics.json of a law refused at initialization (its message, no results); return the record."""
+    folder = law_dir(out, law)
+    folder.mkdir(parents=True, exist_ok=True)
+    m = not_run(run, f"refused: {message}")
+    m["refused"] = message
+    write_atomic(folder / "metrics.json", json.dumps(m, indent=2) + "\n")
+    return m
 
 
 def _step_line(scenario: Scenario, h: float) -> str:
@@ -158,24 +163,51 @@ def paper_rows(section: str) -> dict[str, dict]:
     return {k: v for k, v in PAPER_NUMBERS.items() if section in k}
 
 
-def report(runs: dict[str, Run], results: dict[str, Results], out: Path, provenance: dict | None = None) -> str:
-    """Write per-law results and metrics, the figures side by side, comparison.md and .json; return the text.
+def _law_line(law: str, m: dict) -> str:
+    if m.get("refused") is not None:
+        return f"- {law}: **refused**: {m['refused']}"
+    if m.get("final_time") is None:
+        return f"- {law}: **{m.get('cut_short')}**"
+    line = f"- {law}: {span(m)}; {m.get('stop_reason')}"
+    if m.get("cut_short"):
+        line += f"; **partial results** in {law}/ (metrics.json: complete false): the claims on it are undecided"
+    return line
 
+
+def claims(scenario: Scenario, records: dict[str, dict]) -> list[Claim]:
+    """The scenario's claims checked on the records of its laws (none if a law they compare is absent)."""
+    if scenario.figures == "state-tracking" and {"mrac", "mrac-pp"} <= set(records):
+        return state_tracking_claims(records["mrac"], records["mrac-pp"])
+    if scenario.figures == "output-tracking" and {"mrac-output", "mrac-pp-output"} <= set(records):
+        return output_tracking_claims(records["mrac-output"], records["mrac-pp-output"])
+    return []
+
+
+def report(
+    runs: dict[str, Run],
+    results: dict[str, Results],
+    out: Path,
+    provenance: dict | None = None,
+    records: dict[str, dict] | None = None,
+) -> str:
+    """Write the figures side by side, comparison.md and comparison.json (last); return the markdown.
+
+    ``records`` are the metrics.json records of the laws already written (:func:`finish_law`, :func:`refused_law`,
+    :func:`not_run`); a law of ``results`` without one gets its folder here (results.csv, metrics.json).
     ``provenance`` is the record written at the top of ``out`` before the runs (:func:`cosim.runner.write_provenance`):
     comparison.json points to it, and comparison.md says when the runs used stale FMUs.
     """
     out.mkdir(parents=True, exist_ok=True)
-    metrics: dict[str, dict] = {}
+    records = dict(records or {})
     for law, res in results.items():
-        law_dir = out / law
-        law_dir.mkdir(parents=True, exist_ok=True)
-        res.write_csv(law_dir / "results.csv")
-        metrics[law] = run_metrics(runs[law], res)
-        (law_dir / "metrics.json").write_text(json.dumps(metrics[law], indent=2) + "\n")
+        if law not in records:
+            records[law] = finish_law(out, law, runs[law], res, streamed=False)
+    metrics = {law: records[law] for law in runs if law in records}
     any_run = next(iter(runs.values()))
     scenario = any_run.scenario
     assert scenario is not None
-    figs = scenario_figures(scenario, {law.upper(): res for law, res in results.items()}, out, figure_note(any_run))
+    ran = {law.upper(): res for law, res in results.items() if len(res.time)}
+    figs = scenario_figures(scenario, ran, out, figure_note(any_run)) if ran else []
     title = f"# {scenario.name} (paper Sec. {scenario.section}), preset {any_run.preset}"
     if any_run.diagnostic is not None:
         title += f", diagnostic {any_run.diagnostic.name}"
@@ -183,6 +215,10 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path, provena
     if note:
         title += f": {note}"
     lines = [title, ""]
+    cut = {law: m["cut_short"] for law, m in metrics.items() if m.get("cut_short")}
+    if cut:
+        each = "; ".join(f"{law} {why}" for law, why in cut.items())
+        lines += [f"**Incomplete comparison**: {each}. A claim on these runs is undecided unless they show it.", ""]
     if any_run.preset == "extended" and scenario.extension_note:
         lines += [scenario.extension_note, ""]
     if any_run.diagnostic is not None:
@@ -197,14 +233,11 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path, provena
     table_rows = {law.upper(): m for law, m in metrics.items()}
     lines.append(metrics_table(table_rows, paper_rows(scenario.section)))
     lines.append("")
-    for law, m in metrics.items():
-        lines.append(f"- {law}: {_span(m)}; {m.get('stop_reason')}")
-    if scenario.figures == "state-tracking" and {"mrac", "mrac-pp"} <= set(metrics):
+    lines += [_law_line(law, m) for law, m in metrics.items()]
+    checked = claims(scenario, metrics)
+    if checked:
         lines += ["", "## The paper's claims", ""]
-        lines += [c.line() for c in state_tracking_claims(metrics["mrac"], metrics["mrac-pp"])]
-    if scenario.figures == "output-tracking" and {"mrac-output", "mrac-pp-output"} <= set(metrics):
-        lines += ["", "## The paper's claims", ""]
-        lines += [c.line() for c in output_tracking_claims(metrics["mrac-output"], metrics["mrac-pp-output"])]
+        lines += [c.line() for c in checked]
 
     lines += ["", "## Deviations from the literal paper in this preset", ""]
     if any_run.deviations:
@@ -216,17 +249,14 @@ def report(runs: dict[str, Run], results: dict[str, Results], out: Path, provena
         lines.append("- none: every reading at its literal value")
     lines += ["", f"Figures: {', '.join(p.name for p in figs)}"]
     text = "\n".join(lines) + "\n"
-    (out / "comparison.md").write_text(text)
-    (out / "comparison.json").write_text(
-        json.dumps(
-            {
-                "metrics": metrics,
-                "deviations": [d.name for d in any_run.deviations],
-                "diagnostic": any_run.diagnostic.name if any_run.diagnostic else None,
-                "provenance": "provenance.json" if provenance is not None else None,
-            },
-            indent=2,
-        )
-        + "\n"
-    )
+    write_atomic(out / "comparison.md", text)
+    summary = {
+        "metrics": metrics,
+        "cut_short": cut,
+        "claims": [c.as_dict() for c in checked],
+        "deviations": [d.name for d in any_run.deviations],
+        "diagnostic": any_run.diagnostic.name if any_run.diagnostic else None,
+        "provenance": "provenance.json" if provenance is not None else None,
+    }
+    write_atomic(out / "comparison.json", json.dumps(summary, indent=2) + "\n")
     return text
