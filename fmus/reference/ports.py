@@ -22,8 +22,8 @@ PARAMETERS: tuple[Port, ...] = (
         "'state-tracking' ((65) as printed), 'state-tracking-continuous' (x_user = min(4.9 (t - 2.5), 110): "
         "a reading of (65)), 'state-tracking-c1' (the continuous reading with its corners blended: C1, as Sec "
         "IV.B asks), 'output-tracking' ((67) as printed), or the path of a CSV file with columns "
-        "time, x_user, z_user [, vx_user, vz_user, ax_user, az_user] (relative paths: working directory, "
-        "then the FMU's resources folder)",
+        "time, x_user, z_user [, vx_user, vz_user, ax_user, az_user]: an absolute path, or a path inside the "
+        "FMU's resources folder (never looked up in the host's working directory)",
         STATE_TRACKING,
     ),
 )
