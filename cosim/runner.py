@@ -81,7 +81,7 @@ def prepare(
     :class:`~cosim.paper.scenario.Diagnostic` (a labelled non-vehicle run: its system and values on top of the preset).
     ``disturbances`` wires the optional components of DESIGN 10 into the system, with their presets (before ``sets``).
     """
-    sets = {k: coerce(v) for k, v in (sets or {}).items()}
+    sets = {k: _user_path(k, coerce(v)) for k, v in (sets or {}).items()}
     if scenario is not None:
         sc = scenarios.get(scenario)
         law = law or sc.laws[-1]
@@ -118,6 +118,23 @@ def prepare(
         run.label += f" + {disturbances.label()}"
     run.system = run.system.with_parameters(sets)
     return run
+
+
+def _user_path(key: str, value: object) -> object:
+    """A ``--set`` CSV trajectory given relative to the user's working directory, made absolute.
+
+    The Reference FMU resolves a relative path in its own resources folder only (never the host's working
+    directory), so the CLI, which knows where its user stands, turns ``--set reference.trajectory=my.csv`` into
+    that file's absolute path, and refuses one that does not exist.
+    """
+    if not (key.endswith(".trajectory") and isinstance(value, str) and value.lower().endswith(".csv")):
+        return value
+    path = Path(value)
+    if path.is_absolute():
+        return value
+    if not path.is_file():
+        raise TailsitterError(f"--set {key}={value}: no such file in the working directory {Path.cwd()}")
+    return str(path.resolve())
 
 
 def replace_controller(system: System, controller: str) -> System:
