@@ -10,6 +10,7 @@ imports pythonfmu, so the declarations can be read without it.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -21,6 +22,10 @@ PARAMETER = "parameter"
 
 #: All inputs (the default for an output's ``depends_on``).
 ALL_INPUTS = ("*",)
+
+#: A start value with |start| at most the first or at least the second is "far from 1": its magnitude is the
+#: variable's nominal (FMI 2.0 section 2.2.7: the scale of tolerances and solvers, 1 when absent).
+NOMINAL_FAR = (1e-3, 1e3)
 
 
 @dataclass(frozen=True)
@@ -39,6 +44,7 @@ class Port:
         low, high: Closed valid range of a Real or Integer parameter or input
             (``None``: unbounded). Checked at initialization.
         choices: Allowed values of a String parameter (``()``: any).
+        nominal: Typical magnitude of a Real (> 0); ``None``: :meth:`typical` derives it from ``start``.
     """
 
     name: str
@@ -51,6 +57,20 @@ class Port:
     low: float | None = None
     high: float | None = None
     choices: tuple[str, ...] = ()
+    nominal: float | None = None
+
+    def typical(self) -> float | None:
+        """The nominal to declare: ``nominal``, else |start| when it is far from 1 (:data:`NOMINAL_FAR`), else None.
+
+        The largest double is the ports' "no limit" (Motors' T_max), not a magnitude: it gets none.
+        """
+        if self.nominal is not None or self.kind != "Real" or self.causality == OUTPUT:
+            return self.nominal
+        size = abs(float(self.start))  # type: ignore[arg-type]
+        small, large = NOMINAL_FAR
+        if size == 0.0 or size >= sys.float_info.max or not math.isfinite(size) or small < size < large:
+            return None
+        return size
 
     def check(self, value: Value) -> str | None:
         """Return a one-line reason why ``value`` is not valid for this port, or None."""

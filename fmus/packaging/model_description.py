@@ -6,7 +6,9 @@ order direct-feedthrough FMUs. This module adds, from the model's port
 declarations (:mod:`fmus.common.ports`):
 
 - ``UnitDefinitions`` and a ``unit`` on every Real variable, with ``min`` and
-  ``max`` from the declared valid range;
+  ``max`` from the declared valid range, ``displayUnit="deg"`` on angles (a
+  ``DisplayUnit`` of ``rad``) and a ``nominal`` where the typical magnitude is
+  far from 1 (:meth:`fmus.common.ports.Port.typical`);
 - ``Outputs`` with ``dependencies`` that tell the truth (the inputs each
   output depends on directly; ``""`` for none, as for the plant);
 - ``InitialUnknowns``: every output (outputs are ``initial="calculated"``),
@@ -26,9 +28,12 @@ import xml.etree.ElementTree as ET
 
 from ..common.ports import INPUT, OUTPUT, PARAMETER, Port, output_dependencies
 
-#: Base-unit exponents (and factor) of every unit the ports may use.
+#: Base-unit exponents (and factor) of every unit the ports may use (FMI 2.0 section 2.2.2). The names are
+#: Modelica's notation; the controller's matrix entries have the units their equations give them
+#: (:mod:`fmus.controller.specs`: quadratic forms dimensionless, so P and the Lyapunov functions carry s).
 UNITS: dict[str, dict[str, float]] = {
     "1": {},
+    # signals, states and physical parameters
     "s": {"s": 1},
     "m": {"m": 1},
     "m2": {"m": 2},
@@ -39,8 +44,10 @@ UNITS: dict[str, dict[str, float]] = {
     "rad/s2": {"rad": 1, "s": -2},
     "rad.s": {"rad": 1, "s": 1},
     "m.s": {"m": 1, "s": 1},
+    "1/rad": {"rad": -1},
     "1/s": {"s": -1},
     "1/s2": {"s": -2},
+    "1/s3": {"s": -3},
     "kg": {"kg": 1},
     "kg/m3": {"kg": 1, "m": -3},
     "kg.m2": {"kg": 1, "m": 2},
@@ -49,7 +56,54 @@ UNITS: dict[str, dict[str, float]] = {
     "N/s": {"kg": 1, "m": 1, "s": -3},
     "N2": {"kg": 2, "m": 2, "s": -4},
     "deg": {"rad": 1, "factor": math.pi / 180.0},
+    # weights of dimensionless quadratic forms, 1/([x_i][x_j]): M, Q, Q_transient, Q_LQR, Q_y, M~
+    "1/rad2": {"rad": -2},
+    "s/rad2": {"s": 1, "rad": -2},
+    "s2/rad2": {"s": 2, "rad": -2},
+    "1/m2": {"m": -2},
+    "s/m2": {"s": 1, "m": -2},
+    "s2/m2": {"s": 2, "m": -2},
+    "1/(m.rad)": {"m": -1, "rad": -1},
+    "s/(m.rad)": {"s": 1, "m": -1, "rad": -1},
+    "s2/(m.rad)": {"s": 2, "m": -1, "rad": -1},
+    "1/(rad2.s)": {"rad": -2, "s": -1},
+    "1/(rad2.s2)": {"rad": -2, "s": -2},
+    "1/(m2.s)": {"m": -2, "s": -1},
+    "1/(m2.s2)": {"m": -2, "s": -2},
+    "1/(m.rad.s)": {"m": -1, "rad": -1, "s": -1},
+    "1/(m.rad.s2)": {"m": -1, "rad": -1, "s": -2},
+    # weights of u (R of (11)): 1/[u]^2
+    "1/(N2.m2)": {"kg": -2, "m": -4, "s": 4},
+    "1/N2": {"kg": -2, "m": -2, "s": 4},
+    # adaptation rates of (8), (29): [u]^2/([pi_i]^2 s)
+    "N2.m2/(rad2.s)": {"kg": 2, "m": 4, "s": -5, "rad": -2},
+    "N2.m2.s/rad2": {"kg": 2, "m": 4, "s": -3, "rad": -2},
+    "N2.m2.s3/rad2": {"kg": 2, "m": 4, "s": -1, "rad": -2},
+    "N2.s3/m4": {"kg": 2, "m": -2, "s": -1},
+    "N2.s3/(m4.rad2)": {"kg": 2, "m": -2, "s": -1, "rad": -2},
+    "N2/(m2.s)": {"kg": 2, "s": -5},
+    "N2.s/m2": {"kg": 2, "s": -3},
+    "N2.s3/m2": {"kg": 2, "s": -1},
+    # entries of A~_transient, [x_i]/(s [x_j])
+    "rad/m": {"rad": 1, "m": -1},
+    "rad.s/m": {"rad": 1, "s": 1, "m": -1},
+    "rad/(m.s)": {"rad": 1, "m": -1, "s": -1},
+    "rad/(m.s2)": {"rad": 1, "m": -1, "s": -2},
+    "rad/(m.s3)": {"rad": 1, "m": -1, "s": -3},
+    "m/rad": {"m": 1, "rad": -1},
+    "m.s/rad": {"m": 1, "s": 1, "rad": -1},
+    "m/(rad.s)": {"m": 1, "rad": -1, "s": -1},
+    "m/(rad.s2)": {"m": 1, "rad": -1, "s": -2},
+    "m/(rad.s3)": {"m": 1, "rad": -1, "s": -3},
+    # entries of D_p, [y_i]/[u_j]
+    "rad/(N.m)": {"rad": 1, "kg": -1, "m": -2, "s": 2},
+    "rad/N": {"rad": 1, "kg": -1, "m": -1, "s": 2},
+    "m/N": {"kg": -1, "s": 2},
+    "1/N": {"kg": -1, "m": -1, "s": 2},
 }
+
+#: Display units (FMI 2.0 section 2.2.2: display value = factor * value): angles are shown in degrees.
+DISPLAY_UNITS: dict[str, tuple[str, float]] = {"rad": ("deg", 180.0 / math.pi)}
 
 # Order of the children of fmiModelDescription in the FMI 2.0 schema.
 _ORDER = (
@@ -78,6 +132,9 @@ def _unit_definitions(units: list[str]) -> ET.Element:
             attrs["factor"] = repr(factor)
         if attrs:
             ET.SubElement(unit, "BaseUnit", attrs)
+        if name in DISPLAY_UNITS:
+            display, scale = DISPLAY_UNITS[name]
+            ET.SubElement(unit, "DisplayUnit", name=display, factor=repr(scale))
     return node
 
 
@@ -115,6 +172,13 @@ def complete(
             if not port.unit:
                 raise ValueError(f"Real port {port.name} has no unit")
             sv[0].set("unit", port.unit)
+            if port.unit in DISPLAY_UNITS:
+                sv[0].set("displayUnit", DISPLAY_UNITS[port.unit][0])
+            nominal = port.typical()
+            if nominal is not None:
+                if not (math.isfinite(nominal) and nominal > 0.0):
+                    raise ValueError(f"Real port {port.name}: nominal = {nominal!r} must be finite and > 0")
+                sv[0].set("nominal", repr(float(nominal)))
             if port.causality != OUTPUT:
                 sv[0].set("start", repr(float(port.start)))
             for attr, bound in (("min", port.low), ("max", port.high)):
