@@ -15,7 +15,18 @@ import math
 
 import numpy as np
 
-from .specs import Spec, matrix_specs, vector_specs
+from .specs import (
+    AUGMENTED_UNITS,
+    CONTROL_UNITS,
+    OUTPUT_UNITS,
+    Spec,
+    derived_unit,
+    diagonal_weight_units,
+    matrix_specs,
+    system_matrix_unit,
+    vector_specs,
+    weight_unit,
+)
 
 #: String parameters of the output-tracking laws and their allowed values (first = default).
 OUTPUT_CHOICES: dict[str, tuple[str, ...]] = {
@@ -49,20 +60,57 @@ def transient_matrix_paper() -> np.ndarray:
     return A
 
 
+#: Why Gamma~ and Gamma~_g are declared with unit 1.
+_MIXED = (
+    "; unit 1 deliberately: K~ and K~_g are full, so one rate per row updates an N.m column (u_inner) and two N "
+    "columns (u_outer), consistent only with a length scale between them that the paper leaves open"
+)
+
+
+def _feedthrough_unit(i: int, j: int) -> str:
+    """[y_i]/[u_j]: D_p maps u to y in (2), and B~ = [D_p; B_p] to de_y,I/dt in (12)."""
+    return derived_unit((OUTPUT_UNITS[i],), (CONTROL_UNITS[j],))
+
+
 def _specs() -> tuple[Spec, ...]:
-    s = [Spec("kappa", math.sqrt(35.0), "1", "barrier size kappa of (68) (Table 2: sqrt(35))")]
-    s += matrix_specs("D_p", np.eye(3), "1", "feedthrough D_p of (2), B~ = [D_p; B_p] (Table 2: I_3)")
+    x = AUGMENTED_UNITS
+    s = [Spec("kappa", math.sqrt(35.0), "1", "barrier size kappa of (68) (Table 2: sqrt(35)); dimensionless")]
+    s += matrix_specs(
+        "D_p", np.eye(3), _feedthrough_unit, "feedthrough D_p of (2), B~ = [D_p; B_p] (Table 2: I_3); unit [y_i]/[u_j]"
+    )
     q_lqr = [3e3, 6e3, 6e3, 8.0, 1.0, 5e4, 5e4, 5.0, 5.0]
-    s += vector_specs("Q_LQR", q_lqr, "1", "diagonal of Q_LQR of the Riccati equation (11) (Appendix)")
-    s += vector_specs("R_LQR", [0.5] * 3, "1", "diagonal of R of (11) (Appendix: 0.5 I_3)")
-    s += vector_specs("Q_y", [1.0] * 9, "1", "diagonal of Q_y of the Lyapunov equation (17) (Appendix: I_9)")
-    s += matrix_specs("A_tilde_transient", transient_matrix_paper(), "1", "A~_transient of (36), (37), (41) (Appendix)")
-    s += vector_specs("Q_tilde_transient", [1.0] * 9, "1", "diagonal of Q~_transient of (37) (Appendix: I_9)")
+    weights = diagonal_weight_units(x)
+    s += vector_specs(
+        "Q_LQR", q_lqr, weights, "diagonal of Q_LQR of the Riccati equation (11) (Appendix); unit 1/[x_k]^2"
+    )
+    r_units = diagonal_weight_units(CONTROL_UNITS)
+    s += vector_specs("R_LQR", [0.5] * 3, r_units, "diagonal of R of (11) (Appendix: 0.5 I_3); unit 1/[u_k]^2")
+    s += vector_specs(
+        "Q_y", [1.0] * 9, weights, "diagonal of Q_y of the Lyapunov equation (17) (Appendix: I_9); unit 1/[x_k]^2"
+    )
+    s += matrix_specs(
+        "A_tilde_transient",
+        transient_matrix_paper(),
+        system_matrix_unit(x),
+        "A~_transient of (36), (37), (41) (Appendix); unit [x_i]/(s [x_j]), as e~' = A~_transient e~",
+    )
+    s += vector_specs(
+        "Q_tilde_transient", [1.0] * 9, weights, "diagonal of Q~_transient of (37) (Appendix: I_9); unit 1/[x_k]^2"
+    )
     gamma = [10.0, 0.05, 0.05, 40.0, 40.0, 60.0, 60.0, 70.0, 70.0, 100.0]
-    s += vector_specs("Gamma_tilde", [1e3 * g for g in gamma], "1", "diagonal of Gamma~ of (16), (39) (Appendix)")
+    s += vector_specs(
+        "Gamma_tilde", [1e3 * g for g in gamma], "1", "diagonal of Gamma~ of (16), (39) (Appendix)" + _MIXED
+    )
     gamma_g = [1e-5, 5.0**-4, 5.0**-4, 5.0, 0.5, 5.0, 8.0, 0.5, 0.5]
-    s += vector_specs("Gamma_tilde_g", [1e5 * g for g in gamma_g], "1", "diagonal of Gamma~_g of (40) (Appendix)")
-    s += matrix_specs("M_tilde", np.zeros((9, 9)), "1", "M~ of (32), (33), used if M_tilde_source = 'parameter'")
+    s += vector_specs(
+        "Gamma_tilde_g", [1e5 * g for g in gamma_g], "1", "diagonal of Gamma~_g of (40) (Appendix)" + _MIXED
+    )
+    s += matrix_specs(
+        "M_tilde",
+        np.zeros((9, 9)),
+        weight_unit(x),
+        "M~ of (32), (33), used if M_tilde_source = 'parameter'; unit 1/([x_i][x_j])",
+    )
     for name, allowed in OUTPUT_CHOICES.items():
         s.append(Spec(name, allowed[0], "", _CHOICE_TEXT[name], allowed))
     return tuple(s)

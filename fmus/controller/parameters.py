@@ -24,7 +24,18 @@ import numpy as np
 
 from .extended_specs import EXTENDED_SPECS
 from .output_specs import OUTPUT_SPECS
-from .specs import Spec, Value, check_positive_diagonal, matrix_of, vector_of
+from .specs import (
+    CONTROL_UNITS,
+    STATE_UNITS,
+    Spec,
+    Value,
+    check_positive_diagonal,
+    derived_unit,
+    diagonal_weight_units,
+    matrix_of,
+    vector_of,
+    weight_unit,
+)
 from .specs import matrix_specs as _matrix
 from .specs import vector_specs as _vector
 
@@ -68,6 +79,27 @@ M_PAPER = np.array(
 #: Order of x_p = [theta, thetadot, x_A, z_A, xdot_A, zdot_A] (Sec IV.E).
 STATE_NAMES = ("theta", "q", "x", "z", "vx", "vz")
 
+_V2 = ("m/s", "m/s")  # ||v||^2
+#: Units of pi_inner = [theta, thetadot, r_1, -Phi_inner] (10), Phi_inner = -l/2 ||v||^2 [1, alpha] (69), (70).
+PI_INNER_UNITS = ("rad", "rad/s", "rad/s2", derived_unit(("m", *_V2)), derived_unit(("m", *_V2, "rad")))
+#: Units of pi_outer = [x, z, xdot, zdot, r_2, r_3, -Phi_outer] (10), Phi_outer of (73)-(77).
+PI_OUTER_UNITS = ("m", "m", "m/s", "m/s", "m/s2", "m/s2") + (
+    derived_unit(_V2),
+    derived_unit((*_V2, "rad")),
+    derived_unit(_V2),
+    derived_unit((*_V2, "rad")),
+    "m/s2",
+)
+
+
+def rate_units(control_unit: str, regressor_units: tuple[str, ...]) -> list[str]:
+    """Units of the diagonal of Gamma in dK/dt = -Gamma pi e^T P B (8), (29) for one column unit of K.
+
+    K_i = [u]/[pi_i]; with P in s/([e_k][e_l]) and B in [e]/(s [u]), e^T P B has 1/[u], so
+    Gamma_i = [u]^2/([pi_i]^2 s), which also makes tr(dK^T Gamma^-1 dK) of V have the unit s of e^T P e.
+    """
+    return [derived_unit((control_unit, control_unit), (u, u, "s")) for u in regressor_units]
+
 
 def _specs() -> tuple[Spec, ...]:
     s = [
@@ -78,15 +110,15 @@ def _specs() -> tuple[Spec, ...]:
         Spec("rho_hat", 1.0, "kg/m3", "estimated air density rho_hat (Table 1)"),
         Spec("S_hat", 0.5, "m2", "estimated wing area S_hat (Table 1)"),
         Spec("C_l0_hat", 0.010, "1", "estimated lift coefficient C_l,0 hat (Table 1)"),
-        Spec("C_la_hat", 0.037, "1", "estimated lift slope C_l,alpha hat [1/rad] (Table 1)"),
+        Spec("C_la_hat", 0.037, "1/rad", "estimated lift slope C_l,alpha hat (Table 1)"),
         Spec("C_d0_hat", 0.080, "1", "estimated drag coefficient C_d,0 hat (Table 1)"),
-        Spec("C_da_hat", 0.106, "1", "estimated drag slope C_d,alpha hat [1/rad] (Table 1)"),
+        Spec("C_da_hat", 0.106, "1/rad", "estimated drag slope C_d,alpha hat (Table 1)"),
         Spec("C_m0_hat", 0.020, "1", "estimated moment coefficient C_m,0 hat (Table 1)"),
-        Spec("C_ma_hat", 0.000, "1", "estimated moment slope C_m,alpha hat [1/rad] (Table 1)"),
+        Spec("C_ma_hat", 0.000, "1/rad", "estimated moment slope C_m,alpha hat (Table 1)"),
         Spec("eps_X", 1.962, "N", "dead zone eps_X of the command pitch (58) (Table 1)"),
         Spec("eps_Z", 1.962, "N", "dead zone eps_Z of the command pitch (58) (Table 1)"),
-        Spec("kappa_inner", 0.017, "1", "barrier size kappa_inner of (66) (Table 1)"),
-        Spec("kappa_outer", 10.0, "1", "barrier size kappa_outer of (66) (Table 1)"),
+        Spec("kappa_inner", 0.017, "1", "barrier size kappa_inner of (66) (Table 1); dimensionless, as e^T M e"),
+        Spec("kappa_outer", 10.0, "1", "barrier size kappa_outer of (66) (Table 1); dimensionless, as e^T M e"),
         Spec("K_P_inner", 25.0, "1/s2", "K_P,inner of A_ref,inner (Sec IV.E, Appendix)"),
         Spec("K_D_inner", 4.0, "1/s", "K_D,inner of A_ref,inner (Sec IV.E, Appendix)"),
     ]
@@ -98,20 +130,46 @@ def _specs() -> tuple[Spec, ...]:
     ]
     s += _matrix("K_P_transient_outer", 1.0e3 * np.eye(2), "1/s2", "K_P of A_transient,outer (Appendix)")
     s += _matrix("K_D_transient_outer", 60.0 * np.eye(2), "1/s", "K_D of A_transient,outer (Appendix)")
-    s += _matrix("M", M_PAPER, "1", "constraint matrix M of (21), (22), (66) (Appendix)")
-    s += _vector("Gamma_inner", [100.0] * 5, "1", "diagonal of Gamma_inner, pi_inner = [theta, q, r_1, -Phi_inner]")
-    s += _vector("Gamma_outer", [50.0] * 11, "1", "diagonal of Gamma_outer, pi_outer = [x, z, vx, vz, r_2, r_3, -Phi]")
-    s += _vector("Gamma_g", [150.0, 150.0, 10.0, 10.0, 10.0, 10.0], "1", "diagonal of Gamma_g of (30) (Appendix)")
-    s += _vector("Q", [1.0] * 6, "1", "diagonal of Q of (9) (choice: not given in the paper)")
-    s += _vector("Q_transient", [1.0] * 6, "1", "diagonal of Q_transient of (28) (choice: not given)")
+    s += _matrix(
+        "M",
+        M_PAPER,
+        weight_unit(STATE_UNITS),
+        "constraint matrix M of (21), (22), (66) (Appendix); unit 1/([e_i][e_j]): e^T M e is dimensionless",
+    )
+    inner, outer = CONTROL_UNITS[0], CONTROL_UNITS[1]
+    s += _vector(
+        "Gamma_inner",
+        [100.0] * 5,
+        rate_units(inner, PI_INNER_UNITS),
+        "diagonal of Gamma_inner of (8), (29), pi_inner = [theta, q, r_1, -Phi_inner]; unit [u_inner]^2/([pi_k]^2 s)",
+    )
+    s += _vector(
+        "Gamma_outer",
+        [50.0] * 11,
+        rate_units(outer, PI_OUTER_UNITS),
+        "diagonal of Gamma_outer of (8), (29), pi_outer = [x, z, vx, vz, r_2, r_3, -Phi]; "
+        "unit [u_outer]^2/([pi_k]^2 s)",
+    )
+    s += _vector(
+        "Gamma_g",
+        [150.0, 150.0, 10.0, 10.0, 10.0, 10.0],
+        "1",
+        "diagonal of Gamma_g of (26), (30) (Appendix); unit 1 deliberately: one rate per row of e updates K_g's "
+        "N.m column and its N columns, consistent only with a length scale between them that the paper leaves open "
+        "(K_g_structure = 'block' would give [u]^2/([e_k]^2 s^2))",
+    )
+    weights = diagonal_weight_units(STATE_UNITS)
+    s += _vector("Q", [1.0] * 6, weights, "diagonal of Q of (9) (choice: not given in the paper); unit 1/[e_k]^2")
+    s += _vector(
+        "Q_transient", [1.0] * 6, weights, "diagonal of Q_transient of (28) (choice: not given); unit 1/[e_k]^2"
+    )
     s += [
         Spec("K_hat0_scale", 0.0, "1", "K_hat(t0) = K_hat0_scale * K_nominal (choice: 0, the paper gives none)"),
         Spec("K_g0_scale", 0.5, "1", "K_g(t0) = K_g0_scale * K_e (choice; must be != 0 and != 1)"),
         Spec("h_max_ctrl", 1.0e-3, "s", "largest RK4 substep of the adaptive gains inside a step"),
         Spec("matching_tol", 1.0e-8, "1", "largest relative residual accepted for matching (5), (6), (27)"),
     ]
-    units = ("rad", "rad/s", "m", "m", "m/s", "m/s")
-    for k, (state, unit, v) in enumerate(zip(STATE_NAMES, units, (math.pi / 2, 0, 0, 0, 0, 0), strict=True)):
+    for k, (state, unit, v) in enumerate(zip(STATE_NAMES, STATE_UNITS, (math.pi / 2, 0, 0, 0, 0, 0), strict=True)):
         text = f"x_ref(t0) entry {k + 1} ({state}_ref) if x_ref0_source = 'parameter' (default: the paper's x_p(t0))"
         s.append(Spec(f"x_ref0[{k + 1}]", float(v), unit, text))
     for name, allowed in CHOICES.items():

@@ -5,6 +5,7 @@ from __future__ import annotations
 from ..common.controller_ports import CONTROLLER_INPUTS
 from ..common.ports import Port, real_output, real_parameter, string_parameter
 from .parameters import SPECS
+from .specs import AUGMENTED_UNITS
 
 INPUTS: tuple[Port, ...] = CONTROLLER_INPUTS
 
@@ -29,7 +30,13 @@ OUTPUTS: tuple[Port, ...] = (
     real_output("theta_ref", "rad", "reference-model pitch theta_ref (3)", _PLANT),
     real_output("x_ref", "m", "reference-model position x_ref (3)", _PLANT),
     real_output("z_ref", "m", "reference-model position z_ref (3)", _PLANT),
-    real_output("K_norm", "1", "Frobenius norm of all adaptive gains (K_inner, K_outer, K_g)", _STATE_ONLY),
+    real_output(
+        "K_norm",
+        "1",
+        "Frobenius norm of all adaptive gains (K_inner, K_outer, K_g); unit 1 deliberately: it sums squares of "
+        "entries of different units (a size for plots, not a physical quantity)",
+        _STATE_ONLY,
+    ),
     real_output("e_theta", "rad", "tracking error theta - theta_ref", _PLANT),
     real_output("e_q", "rad/s", "tracking error thetadot - thetadot_ref", _PLANT),
     real_output("e_x", "m", "tracking error x - x_ref", _PLANT),
@@ -41,16 +48,20 @@ OUTPUTS: tuple[Port, ...] = (
 ) + tuple(
     real_output(f"e_tilde[{k + 1}]", unit, f"augmented error e~ = x - x~_ref (12), (13): {text}", _PLANT)
     for k, (unit, text) in enumerate(
-        (
-            ("rad.s", "integral of theta - theta_cmd minus its reference (0 for the state-tracking laws)"),
-            ("m.s", "integral of x_A - x_user minus its reference (0 for the state-tracking laws)"),
-            ("m.s", "integral of z_A - z_user minus its reference (0 for the state-tracking laws)"),
-            ("rad", "theta - theta_ref"),
-            ("rad/s", "thetadot - thetadot_ref"),
-            ("m", "x_A - x_ref"),
-            ("m", "z_A - z_ref"),
-            ("m/s", "xdot_A - xdot_ref"),
-            ("m/s", "zdot_A - zdot_ref"),
+        zip(
+            AUGMENTED_UNITS,
+            (
+                "integral of theta - theta_cmd minus its reference (0 for the state-tracking laws)",
+                "integral of x_A - x_user minus its reference (0 for the state-tracking laws)",
+                "integral of z_A - z_user minus its reference (0 for the state-tracking laws)",
+                "theta - theta_ref",
+                "thetadot - thetadot_ref",
+                "x_A - x_ref",
+                "z_A - z_ref",
+                "xdot_A - xdot_ref",
+                "zdot_A - zdot_ref",
+            ),
+            strict=True,
         )
     )
 )
