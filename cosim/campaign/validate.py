@@ -43,9 +43,14 @@ def _port(system: System, name: str, ports_of: PortsOf) -> Port:
     port = ports[var]
     connected = any(c.dst == comp and c.dst_port == var for c in system.connections or ())
     if port.causality not in (PARAMETER, INPUT) or (port.causality == INPUT and connected):
-        what = "a connected input" if port.causality == INPUT else f"an {port.causality}"
+        what = "a connected input" if port.causality == INPUT else _a(port.causality)
         raise TailsitterError(f"{fmu}'s {var} is {what}, not a parameter or an unconnected input")
     return port
+
+
+def _a(word: str) -> str:
+    """``word`` with its indefinite article: "an Integer", "a Real", "a local", "an output"."""
+    return f"{'an' if word[:1].lower() in 'aeiou' else 'a'} {word}"
 
 
 def _nominal(system: System, name: str, port: Port) -> object:
@@ -115,7 +120,7 @@ def validate_spec(spec: CampaignSpec, ports_of: PortsOf = catalog_ports) -> dict
                 raise error(path, f"{exc} (law {law})") from None
             want = "Real" if d.continuous else "Integer"
             if port.kind != want:
-                raise error((*path, "distribution"), f"{d.kind} needs a {want} variable; {ps.name} is {port.kind}")
+                raise error((*path, "distribution"), f"{d.kind} needs {_a(want)} variable; {ps.name} is {port.kind}")
             values.append(_nominal(system, ps.name, port))
         if any(v != values[0] for v in values):
             per_law = ", ".join(f"{law}: {v}" for law, v in zip(spec.laws, values, strict=True))
