@@ -65,6 +65,31 @@ class Distribution:
             return min(max(x, self.low), self.high)  # type: ignore[type-var]
         raise ValueError(f"distribution {self.kind!r} has no inverse CDF")
 
+    def centre(self) -> float:
+        """The number (a factor if relative) the campaign's nominal run flies: the centre of the distribution.
+
+        The midpoint of a uniform range, the geometric midpoint of a log-uniform one (its median), the spec's
+        ``mean`` of a normal or truncated normal (inside [low, high], :func:`.spec.parse_spec` checks): so the
+        nominal run lies inside what the samples cover, whatever the model's own value (a Dryden W20 of
+        7.72 m/s against samples of 0.3-2.5 m/s).
+        """
+        if self.kind == "uniform":
+            return 0.5 * (self.low + self.high)  # type: ignore[operator]
+        if self.kind == "loguniform":
+            return math.sqrt(self.low * self.high)  # type: ignore[operator]
+        if self.kind in ("normal", "truncnormal"):
+            return float(self.mean)  # type: ignore[arg-type]
+        raise ValueError(f"distribution {self.kind!r} has no centre")
+
+    def centre_rule(self) -> str:
+        """How :meth:`centre` is taken, in words (the report's table of the nominal run)."""
+        return {
+            "uniform": "midpoint of [low, high]",
+            "loguniform": "geometric midpoint of [low, high]",
+            "normal": "mean",
+            "truncnormal": "mean",
+        }.get(self.kind, "the model's own value")
+
     def value(self, u: float, nominal: float) -> float:
         """The parameter value for u: :meth:`draw`, times ``nominal`` if relative."""
         x = self.draw(u)

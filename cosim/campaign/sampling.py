@@ -4,6 +4,7 @@ Every number depends only on (seed, sampler, number of samples, parameters): nev
 order in which tasks finish (DESIGN 11). ``sobol`` is scipy's scrambled Sobol' sequence (its first ``n``
 points: a power of two keeps its balance properties), ``lhs`` scipy's Latin hypercube, ``random`` independent
 uniforms per sample from ``SeedSequence(seed, sample id)``, so a sample's values do not depend on ``n``.
+The nominal run (:func:`nominal_values`) flies each continuous parameter at the centre of its distribution.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from scipy.stats import qmc
 from .distributions import seed_value
 from .spec import CampaignSpec
 
-#: The sample id of the nominal run of each law (no sampled value applied).
+#: The sample id of the nominal run of each law (each sampled parameter at its distribution's centre).
 NOMINAL_ID = -1
 
 
@@ -68,3 +69,22 @@ def draw_samples(spec: CampaignSpec, nominal: Mapping[str, float]) -> list[Sampl
                 values[p.name] = seed_value(spec.seed, i, p.name)
         samples.append(Sample(i, values))
     return samples
+
+
+def nominal_values(spec: CampaignSpec, nominal: Mapping[str, float | int]) -> dict[str, float | int]:
+    """The values of the nominal run, in spec order: each continuous parameter at its distribution's centre
+    (:meth:`.distributions.Distribution.centre`, times the model's value if relative), a seed at the model's own.
+
+    ``nominal`` is the model's value of every parameter (:func:`.validate.validate_spec`). Taking the centre of
+    what the spec samples, not the model's value, keeps the nominal run among the samples: an absolute range
+    may exclude the model's value (W20 of 0.3-2.5 m/s while the Dryden preset's is 7.72 m/s).
+    """
+    values: dict[str, float | int] = {}
+    for p in spec.parameters:
+        d = p.distribution
+        model = nominal.get(p.name, 0.0)
+        if not d.continuous:
+            values[p.name] = model
+        else:
+            values[p.name] = float(model) * d.centre() if d.scale == "relative" else d.centre()
+    return values
