@@ -24,7 +24,7 @@ from fmus.plant.slave import QuadBiplane
 
 VR = {p.name: i for i, p in enumerate(PORTS)}
 STATE = ["x", "z", "vx", "vz", "theta", "q"]
-SI_UNITS = {"m", "m/s", "m/s2", "rad", "rad/s", "N", "N.m", "kg", "kg.m2", "kg/m3", "m2", "s", "1"}
+SI_UNITS = {"m", "m/s", "m/s2", "rad", "rad/s", "N", "N.m", "kg", "kg.m2", "kg/m3", "m2", "s", "1/rad", "1"}
 
 # An open-loop forward flight with aerodynamics well away from zero (D grows to ~17 N, x to 40 m),
 # vx stays above 4 m/s (no jump of alpha) and |q| below 2.4 rad/s.

@@ -28,6 +28,7 @@ from fmus.reference.ports import OUTPUTS as REFERENCE_OUTPUTS
 
 from ..core.errors import TailsitterError
 from ..core.system import System, fmu_path
+from .bundle import pack_trajectories
 from .ssp import read_components, resolve_connections
 from .tools import tool_command
 
@@ -107,12 +108,16 @@ def build_container(
     step: float,
     outputs: list[tuple[str, str]] | None = None,
 ) -> Path:
-    """Build ``out`` (an FMI 2.0 co-simulation FMU) holding the whole ``system``; return its path."""
+    """Build ``out`` (an FMI 2.0 co-simulation FMU) holding the whole ``system``; return its path.
+
+    A Reference FMU's CSV trajectory is packed into the container's copy of that FMU (:mod:`.bundle`).
+    """
     out = Path(out)
     if out.suffix != ".fmu":
         raise ContainerError(f"{out}: the container's file name must end in .fmu")
     with tempfile.TemporaryDirectory(prefix="tailsitter_container_") as tmp:
         work = Path(tmp)
+        system, _ = pack_trajectories(system, fmu_dir, work / "packed")  # a CSV trajectory travels inside
         for fmu in system.components.values():
             src = fmu_path(fmu, fmu_dir)
             if not src.exists():

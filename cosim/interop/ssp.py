@@ -21,6 +21,7 @@ types follow the model description (Real, Integer, Boolean, String, Enumeration 
 from __future__ import annotations
 
 import math
+import tempfile
 import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
@@ -30,6 +31,7 @@ from ..core.fmi import read_interface
 from ..core.plan import auto_connections, check_connections
 from ..core.system import Connection, System, fmu_path
 from ..core.variables import Interface, Variable
+from .bundle import pack_trajectories
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -141,7 +143,18 @@ def export_ssp(
     start_time: float = 0.0,
     parameter_set: str = PARAMETER_SET,
 ) -> Path:
-    """Write ``system`` (FMUs from ``fmu_dir``) as the SSP 1.0 archive ``out``; return its path."""
+    """Write ``system`` (FMUs from ``fmu_dir``) as the SSP 1.0 archive ``out``; return its path.
+
+    A Reference FMU's CSV trajectory is packed into the archive's copy of that FMU (:mod:`.bundle`).
+    """
+    with tempfile.TemporaryDirectory(prefix="tailsitter_ssp_") as tmp:
+        system, _ = pack_trajectories(system, fmu_dir, Path(tmp))
+        return _export(system, fmu_dir, Path(out), stop_time, step, start_time, parameter_set)
+
+
+def _export(
+    system: System, fmu_dir: Path | str, out: Path, stop_time: float, step: float, start_time: float, parameter_set: str
+) -> Path:
     if not (step > 0 and math.isfinite(step)):
         raise SystemDescriptionError(f"step = {step!r} must be a positive number of seconds")
     if not stop_time > start_time:
@@ -164,7 +177,6 @@ def export_ssp(
             bindings[name] = f"resources/{name}.ssv"
             documents[bindings[name]] = parameter_set_xml(parameter_set, values, comps[name])
     ssd = system_structure_xml(system, comps, connections, start_time, stop_time, step, sources, bindings)
-    out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.name + ".part")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:

@@ -35,7 +35,8 @@ class Motors(PortSlave):
     def advance(self, t: float, h: float) -> None:
         v = self.values
         used = self.motors[0].h  # the step length the 'step-mean' output of t was computed for
-        if self.motors[0].spec.output == STEP_MEAN and used is not None and h != used and not self._step_warned:
+        changed = used is not None and abs(h - used) > 1e-9 * used  # hosts' clocks vary h by ulps (libcosim: ns)
+        if self.motors[0].spec.output == STEP_MEAN and changed and not self._step_warned:
             self._step_warned = True  # once per instance: the flag canHandleVariableCommunicationStepSize is false
             self.log(
                 f"Motors: t = {t:g} s: a step of {h:g} s after one of {used:g} s: output = 'step-mean' gave the mean "
