@@ -100,8 +100,9 @@ def fly(
         except (ValueError, OverflowError) as exc:
             reason = f"controller: {exc}"
             break
-        T_u, T_l, _, case = allocate(out["F_X"], out["F_Z"], out["M_y"], out["theta_cmd"], theta, 0.5, theta_max,
-                                     large_error_thrust)
+        T_u, T_l, _, case = allocate(
+            out["F_X"], out["F_Z"], out["M_y"], out["theta_cmd"], theta, 0.5, theta_max, large_error_thrust
+        )
         e = np.array([out[f"e_{s}"] for s in ("theta", "q", "x", "z", "vx", "vz")])
         if k < n:
             sum_e2 += float(e @ e) * h
@@ -110,9 +111,31 @@ def fly(
         if want and t >= want[0] - 1e-9:
             snaps[round(want.pop(0), 6)] = {"t": t, "plant": plant_in, "reference": tuple(r), "ctrl": ctrl.get_state()}
         if k % every == 0:
-            row = (x, z, vx, vz, theta, q, out["theta_cmd"], out["theta_ref"], out["x_ref"], out["z_ref"], out["F_X"],
-                   out["F_Z"], out["M_y"], T_u, T_l, case, out["eMe"], out["h_e"], out["theta_cmd_branch"], r.x, r.z,
-                   out["K_norm"], out.get("m_hat", math.nan))
+            row = (
+                x,
+                z,
+                vx,
+                vz,
+                theta,
+                q,
+                out["theta_cmd"],
+                out["theta_ref"],
+                out["x_ref"],
+                out["z_ref"],
+                out["F_X"],
+                out["F_Z"],
+                out["M_y"],
+                T_u,
+                T_l,
+                case,
+                out["eMe"],
+                out["h_e"],
+                out["theta_cmd_branch"],
+                r.x,
+                r.z,
+                out["K_norm"],
+                out.get("m_hat", math.nan),
+            )
             rec["t"].append(t)
             for name, v in zip(COLUMNS[1:], row, strict=True):
                 rec[name].append(float(v))

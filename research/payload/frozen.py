@@ -12,7 +12,7 @@ so the inner reference model, driven by theta_cmd, is inside the loop. The Jacob
 differences; the loop is piecewise smooth (branches of (58), cases of (62)-(64)): ``smooth_58=True``
 linearizes on the smooth branch atan2(F_Z, F_X) of (58) (the dead zone removed) at the same point.
 
-python research/payload/frozen.py LABEL [T ...]  prints the pitch mode at the snapshot times (~1 s).
+python research/payload/frozen.py LABEL MASS_FACTOR [T ...]  prints the pitch mode at the snapshot times (~1 s).
 """
 
 from __future__ import annotations
@@ -21,7 +21,6 @@ import copy
 import json
 import math
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 from flight import HERE, THETA_MAX, preset_values
@@ -33,18 +32,6 @@ from fmus.plant.dynamics import PlantParameters, derivatives
 
 #: Names of the loop state w.
 LOOP_STATE = ("x", "z", "vx", "vz", "theta", "q", "theta_ref", "q_ref", "x_ref", "z_ref", "vx_ref", "vz_ref")
-#: Index of theta and q in w.
-THETA, Q = 4, 5
-
-
-@dataclass(frozen=True)
-class Mode:
-    """One eigenvalue of the frozen loop: s = -zeta omega +- i omega sqrt(1 - zeta^2)."""
-
-    eig: complex
-    omega: float  #: natural frequency |s| [rad/s]
-    zeta: float  #: damping ratio -Re s / |s|
-    theta_share: float  #: |v_theta|^2 + |v_q / omega|^2 over the plant part of the eigenvector (normalized)
 
 
 class FrozenLoop:
@@ -102,30 +89,20 @@ def _replace(p: ControllerParams, **changes: float) -> ControllerParams:
     return dataclasses.replace(p, **changes)
 
 
-def modes(J: np.ndarray) -> list[Mode]:
-    """Every eigenvalue of J with frequency, damping and its pitch share, by decreasing real part."""
+def pitch_mode(J: np.ndarray) -> complex:
+    """The pitch-position mode of a frozen-loop Jacobian: the least damped oscillatory eigenvalue (Im s > 0.3 rad/s,
+    2 <= |s| <= 8 rad/s) among those whose participation factors are mostly the plant's (not x_ref's); NaN if none."""
     ev, V = np.linalg.eig(J)
-    out = []
-    for s, v in zip(ev, V.T, strict=True):
-        om = abs(s)
-        plant = v[:6]
-        scale = max(om, 1e-9)
-        # plant part in comparable units: position / velocity scaled to "rad", q by the frequency
-        num = abs(plant[THETA]) ** 2 + abs(plant[Q] / scale) ** 2
-        den = num + sum(abs(plant[i]) ** 2 for i in (0, 1)) / 100.0 + sum(abs(plant[i] / scale) ** 2 for i in (2, 3)) / 100
-        out.append(Mode(complex(s), om, (-s.real / om) if om > 0 else 1.0, float(num / den) if den > 0 else 0.0))
-    return sorted(out, key=lambda m: -m.eig.real)
+    P = np.abs(V * np.linalg.inv(V).T)  # participation factors
+    cands = [i for i in range(len(ev)) if ev[i].imag > 0.3 and 2.0 <= abs(ev[i]) <= 8.0 and P[:6, i].sum() > 0.5]
+    if not cands:
+        return complex(math.nan, math.nan)
+    return complex(ev[max(cands, key=lambda i: ev[i].real / abs(ev[i]))])
 
 
-def pitch_mode(J: np.ndarray, band: tuple[float, float] = (1.0, 30.0)) -> Mode:
-    """The oscillatory mode (Im s > 0) in ``band`` with the largest pitch share: the one the study follows."""
-    cands = [m for m in modes(J) if m.eig.imag > 1e-6 and band[0] <= m.omega <= band[1]]
-    return max(cands, key=lambda m: m.theta_share)
-
-
-def least_damped(J: np.ndarray) -> Mode:
-    """The mode with the largest real part (an oscillatory one counted once)."""
-    return max((m for m in modes(J) if m.eig.imag >= 0.0), key=lambda m: m.eig.real)
+def zeta(s: complex) -> float:
+    """Damping ratio -Re s / |s|."""
+    return -s.real / abs(s)
 
 
 def controller_at(snapshot: dict, values: dict, cls: type = StateTrackingController) -> StateTrackingController:
@@ -154,22 +131,11 @@ def load_snapshots(label: str) -> dict[float, dict]:
     return {float(k): v for k, v in json.loads((HERE / "out" / f"{label}.json").read_text()).items()}
 
 
-def fmt(m: Mode) -> str:
-    return f"{m.eig.real:+8.3f} {m.eig.imag:+8.3f}i  omega {m.omega:6.3f}  zeta {m.zeta:+.3f}  share {m.theta_share:.2f}"
-
-
 if __name__ == "__main__":
-    label = sys.argv[1]
-    mass = float(label[1:]) if label.startswith("m") and label[1:].replace(".", "").isdigit() else 1.0
+    label, mass = sys.argv[1], float(sys.argv[2])
     snaps = load_snapshots(label)
-    times = [float(t) for t in sys.argv[2:]] or sorted(snaps)
-    plant = PlantParameters(m=2.0 * mass)
-    for t in times:
-        if t not in snaps:
-            continue
+    for t in [float(t) for t in sys.argv[3:]] or sorted(snaps):
         for smooth in (False, True):
-            loop, w = loop_at(snaps[t], preset_values(), plant, smooth_58=smooth)
-            J = loop.jacobian(w)
-            print(f"t = {t:5.1f}  {'smooth' if smooth else 'as is '}  pitch {fmt(pitch_mode(J))}  | max Re "
-                  f"{least_damped(J).eig.real:+.3f}")
-    _ = math
+            loop, w = loop_at(snaps[t], preset_values(), PlantParameters(m=2.0 * mass), smooth_58=smooth)
+            s = pitch_mode(loop.jacobian(w))
+            print(f"t = {t:5.1f} {'smooth' if smooth else 'as is '}: {s.real:+.3f} {s.imag:+.3f}i, zeta {zeta(s):+.3f}")
