@@ -142,7 +142,7 @@ def test_structural_errors_name_the_key(changes: dict, message: str) -> None:
         ),
         (
             {"parameters/plant.m": {"distribution": "seed"}},
-            'parameters."plant.m".distribution: seed needs a Integer variable; plant.m is Real',
+            'parameters."plant.m".distribution: seed needs an Integer variable; plant.m is Real',
         ),
         (
             {"parameters/plant.T_upper": {"distribution": "uniform", "scale": "relative", "low": 0.9, "high": 1.1}},

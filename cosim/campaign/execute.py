@@ -2,14 +2,15 @@
 
 The client builds every task from the spec (the samples are drawn here, from the seed alone), skips those
 whose file exists (resume), submits the rest, one Dask task per (sample, law), and writes each result the
-moment it arrives (:mod:`.store`). A progress bar over tasks (tqdm, stderr) estimates the time left.
+moment it arrives (:mod:`.collect`, :mod:`.store`). A progress bar over tasks (tqdm, stderr) estimates the time
+left. A lost scheduler, or no worker for ``--worker-timeout`` s, stops the campaign in one line.
 
-Workers: each is a separate process with one thread. A LocalCluster's worker processes get
-``OPENBLAS_NUM_THREADS=1`` (and OMP/MKL) in their environment before they start, through Dask's
-``distributed.nanny.pre-spawn-environ``; workers of an existing cluster get the same from their nanny
-(``dask worker`` without ``--no-nanny``), see README (Campaigns). With ``engine = "fmu"`` the client reads the
-FMUs once and scatters their bytes to every worker, which writes them to a content-addressed folder in its
-temporary directory (:func:`.tasks.fmu_cache`): no shared file system is needed.
+Workers: each is a separate process with one thread (one of more threads is refused, :mod:`.guard`). A
+LocalCluster's worker processes get ``OPENBLAS_NUM_THREADS=1`` (and OMP/MKL) in their environment before they
+start, through Dask's ``distributed.nanny.pre-spawn-environ``; workers of an existing cluster get the same from
+their nanny (``dask worker`` without ``--no-nanny``), see README (Campaigns). With ``engine = "fmu"`` the client
+reads the FMUs once and scatters their bytes to every worker, which writes them to a content-addressed folder of
+its own (:func:`.tasks.fmu_cache`): no shared file system is needed.
 
 One model version per table (:mod:`.guard`): every worker reports its code digest and package versions on
 first contact, and the campaign does not start if one differs from the client's; a worker that joins later is
@@ -20,38 +21,29 @@ it, writes the other rows already computed, and stops the campaign.
 from __future__ import annotations
 
 import logging
+import math
+import re
 import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
-from .guard import row_refusal, worker_identity, worker_refusal
+from .cli import WORKER_TIMEOUT
+from .collect import CampaignRun, Watch, collect
+from .guard import worker_identity, worker_refusal
 from .kernel import TailsitterError, fmu_build_hash, record, source_hashes
-from .sampling import NOMINAL_ID, draw_samples
+from .sampling import NOMINAL_ID, draw_samples, nominal_values
 from .spec import CampaignSpec
 from .store import CampaignStore, task_filename
-from .tasks import Task, TaskResult, run_task
+from .tasks import Task, run_task
 from .validate import validate_spec
 
 #: Environment of each LocalCluster worker process, set before it imports numpy.
 WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-
-
-@dataclass
-class CampaignRun:
-    """What :func:`run_campaign` did."""
-
-    total: int
-    skipped: int
-    ran: int = 0
-    failed: list[str] = field(default_factory=list)
-    wall_s: float = 0.0
-    workers: int = 0
-    #: OPENBLAS_NUM_THREADS seen by each worker process (its address -> the value, None if unset).
-    worker_blas: dict[str, str | None] = field(default_factory=dict)
+#: What ``Client`` dials: ``[scheme://]host:port``; group 1 is the port.
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})$")
 
 
 def build_tasks(spec: CampaignSpec, engine: str = "inprocess") -> list[Task]:
@@ -70,7 +62,7 @@ def build_tasks(spec: CampaignSpec, engine: str = "inprocess") -> list[Task]:
     }
     tasks = []
     if spec.nominal:
-        values = tuple((p.name, nominal[p.name]) for p in spec.parameters)
+        values = tuple(nominal_values(spec, nominal).items())  # the spec's centres, not the model's values
         tasks += [Task(NOMINAL_ID, law, values=values, **common) for law in spec.laws]
     for s in samples:
         values = tuple((p.name, s.values[p.name]) for p in spec.parameters)
@@ -121,14 +113,22 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
+        # the client's own log of a lost scheduler or worker (tracebacks, "rescheduling") is what the campaign
+        # says in one line (:class:`.collect.Watch`)
+        log = logging.getLogger("distributed.client")
+        level = log.level
+        log.setLevel(logging.CRITICAL)
         try:
-            client = Client(scheduler, timeout="20s")
-        except OSError as exc:
-            raise TailsitterError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
-        try:
-            yield client
+            try:
+                client = Client(scheduler, timeout="20s")
+            except OSError as exc:
+                raise TailsitterError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+            try:
+                yield client
+            finally:
+                client.close()
         finally:
-            client.close()
+            log.setLevel(level)
         return
     n = workers or 1
     env = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **WORKER_ENV}
@@ -156,6 +156,17 @@ def _progress(total: int, initial: int):  # noqa: ANN202 - a tqdm bar
     return tqdm(total=total, initial=initial, unit="run", file=sys.stderr, smoothing=0.1, dynamic_ncols=True)
 
 
+def scheduler_address(text: str) -> str:
+    """``text`` if it is a scheduler address Dask can dial (``tcp://HOST:PORT``, also tls/ws/wss or no scheme),
+    else a one-line error naming ``--scheduler`` and the form."""
+    m = _ADDRESS.match(text)
+    if m is None or not 1 <= int(m.group(1)) <= 65535:
+        raise TailsitterError(
+            f"--scheduler {text!r}: expected tcp://HOST:PORT (PORT 1-65535), e.g. tcp://10.0.0.1:8786"
+        )
+    return text
+
+
 def run_campaign(
     spec: CampaignSpec,
     spec_text: str,
@@ -167,16 +178,24 @@ def run_campaign(
     fmu_dir: Path = Path("dist"),
     progress: bool = True,
     allow_code_change: bool = False,
+    worker_timeout: float = WORKER_TIMEOUT,
 ) -> CampaignRun:
     """Run (or finish, with ``resume``) a campaign into ``out``; the tables are consolidated once all are done.
 
     ``allow_code_change`` lets a resume run under another code digest than the campaign's rows: the new rows
-    carry the new digest. A worker or a row of other code than the client's stops the campaign (TailsitterError).
+    carry the new digest. A worker or a row of other code than the client's stops the campaign (TailsitterError),
+    as do a lost scheduler and ``worker_timeout`` seconds without a worker (after the rows received are written).
+    A resume sets aside the task files that do not read back (:meth:`.store.CampaignStore.damaged`) and runs
+    their tasks again.
     """
     if workers is not None and scheduler is not None:
         raise TailsitterError("--workers and --scheduler exclude each other (a scheduler has its own workers)")
     if workers is not None and workers < 1:
         raise TailsitterError(f"--workers {workers}: must be at least 1")
+    if not (math.isfinite(worker_timeout) and worker_timeout > 0):
+        raise TailsitterError(f"--worker-timeout {worker_timeout:g}: must be a number of seconds > 0")
+    if scheduler is not None:
+        scheduler_address(scheduler)
     if allow_code_change and not resume:
         raise TailsitterError("--allow-code-change goes with --resume (a new campaign runs one code)")
     mine = worker_identity()
@@ -184,17 +203,23 @@ def run_campaign(
     tasks = build_tasks(spec, engine)
     store = CampaignStore(out, spec)
     store.check(resume, code, allow_code_change)  # before any FMU is built
-    pending = [t for t in tasks if t.key not in store.done()]
+    damaged = store.damaged() if resume else {}
+    done = store.done(without=damaged)
+    pending = [t for t in tasks if t.key not in done]
     payload = fmu_bytes(pending, Path(fmu_dir)) if engine == "fmu" and pending else None
     files = {n.removesuffix(".fmu"): Path(fmu_dir) / n for n in payload} if payload else None
     t0 = time.perf_counter()
     # the workers are asked first: a refused one leaves the folder as it was (nothing written)
     with dask_client(workers, scheduler) if pending else nullcontext() as client:
-        reports = client.run(worker_identity, on_error="return") if client is not None else {}  # type: ignore[attr-defined]
+        reports = _first_contact(client, scheduler, worker_timeout) if client is not None else {}
         refusal = worker_refusal(reports, mine)
         if refusal:
             raise TailsitterError(refusal)
-        done = store.open(resume, spec_text, record(files), allow_code_change)
+        done = store.open(resume, spec_text, record(files), allow_code_change, damaged)
+        for path, new, why in store.set_aside:
+            print(
+                f"{path}: not a whole task file ({why}): set aside as {new.name}, its task runs again", file=sys.stderr
+            )
         todo = [t for t in tasks if t.key not in done]
         summary = CampaignRun(total=len(tasks), skipped=len(tasks) - len(todo), workers=len(reports))
         summary.worker_blas = {a: r.get("blas") if isinstance(r, dict) else None for a, r in reports.items()}
@@ -202,11 +227,12 @@ def run_campaign(
             fmus = client.scatter(payload, broadcast=True) if payload else None  # type: ignore[attr-defined]
             tag = spec.digest()[:10]
             keys = [f"campaign-{tag}-{t.sample_id}-{t.law}" for t in todo]
-            futures = client.map(run_task, todo, fmus=fmus, key=keys, pure=False)  # type: ignore[attr-defined]
             names = {k: task_filename(t.sample_id, t.law)[: -len(".parquet")] for k, t in zip(keys, todo, strict=True)}
             bar = _progress(len(tasks), summary.skipped) if progress else None
-            try:
-                _collect(client, futures, names, store, summary, code, bar)
+            watch = Watch(client, scheduler or "the local cluster", worker_timeout)
+            futures = client.map(run_task, todo, fmus=fmus, key=keys, pure=False)  # type: ignore[attr-defined]
+            try:  # collect empties the list and releases each result once written: no other reference is kept
+                collect(client, futures, names, store, summary, code, bar, watch)
             finally:
                 if bar is not None:
                     bar.close()
@@ -216,71 +242,14 @@ def run_campaign(
     return summary
 
 
-def _collect(
-    client: Any,
-    futures: list[Any],
-    names: dict[str, str],
-    store: CampaignStore,
-    summary: CampaignRun,
-    code: str,
-    bar: Any,
-) -> None:
-    """Write each result the moment it arrives; at the first row of other code than ``code``, write the rows
-    already computed, cancel the rest and stop (TailsitterError)."""
-    from distributed import as_completed
-
-    seen: set[str] = set()
-    for future in as_completed(futures):
-        seen.add(future.key)
+def _first_contact(client: Any, scheduler: str | None, timeout: float) -> dict[str, object]:
+    """Every worker's :func:`.guard.worker_identity`, once at least one has joined ``scheduler`` (``timeout`` s)."""
+    if scheduler is not None:
         try:
-            result = future.result()
-        except Exception as exc:  # noqa: BLE001 - one failed task must not lose the others
-            summary.failed.append(f"{future.key}: {type(exc).__name__}: {exc}")
-        else:
-            if result.row.get("code_digest") != code:  # a worker of other code: its row is not written
-                refusal = row_refusal(names[future.key], result.row, code, _holder(client, future))
-                _stop(client, futures, seen, store, summary, code, refusal)
-            _write(store, summary, future.key, result)
-        if bar is not None:
-            bar.update(1)
-
-
-def _write(store: CampaignStore, summary: CampaignRun, key: str, result: TaskResult) -> None:
-    try:
-        store.write(result)
-        summary.ran += 1
-    except Exception as exc:  # noqa: BLE001 - one failed task must not lose the others
-        summary.failed.append(f"{key}: {type(exc).__name__}: {exc}")
-
-
-def _stop(
-    client: Any,
-    futures: list[Any],
-    seen: set[str],
-    store: CampaignStore,
-    summary: CampaignRun,
-    code: str,
-    refusal: str | None,
-) -> NoReturn:
-    """Write the results of this code already finished (not yet handed over), cancel the rest, raise ``refusal``."""
-    finished = [f for f in futures if f.key not in seen and f.status == "finished"]
-    client.cancel([f for f in futures if f.key not in seen and f.status != "finished"])
-    for f in finished:
-        try:
-            result = f.result()
-        except Exception:  # noqa: BLE001, S112 - a failed task has no row to keep
-            continue
-        if result.row.get("code_digest") == code:
-            _write(store, summary, f.key, result)
-    raise TailsitterError(
-        f"{refusal}: row refused, campaign stopped; {len(store.done())} of {summary.total} rows are in "
-        f"{store.tasks_dir} (--resume finishes it once every worker runs the client's code)"
-    )
-
-
-def _holder(client: Any, future: Any) -> str | None:
-    """Address of the worker that holds (computed) ``future``'s result, or None."""
-    try:
-        return next(iter(client.who_has([future]).get(future.key, ())), None)
-    except Exception:  # noqa: BLE001 - only for the message
-        return None
+            client.wait_for_workers(1, timeout=timeout)
+        except TimeoutError:
+            raise TailsitterError(
+                f"no Dask worker joined the scheduler at {scheduler} in {timeout:g} s (--worker-timeout): start "
+                "workers (README, Campaigns); nothing ran"
+            ) from None
+    return client.run(worker_identity, on_error="return")
