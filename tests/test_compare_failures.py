@@ -149,3 +149,40 @@ def test_only_the_scenarios_runaway_limits_are_the_flights_own_end() -> None:
 def test_a_law_names_a_folder_inside_the_comparison(law: str, tmp_path: Path) -> None:
     with pytest.raises(TailsitterError, match="a law's name must be a plain name"):
         compare.law_dir(tmp_path, law)
+
+
+def test_a_folder_that_cannot_be_written_is_one_line_before_any_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from cosim.cli import main
+
+    (tmp_path / "c").mkdir()
+    (tmp_path / "c" / "mrac").write_text("a file where the law's folder goes\n")
+    code = main(["compare", "--engine", "inprocess", "--stop-time", "0.05", "--out", str(tmp_path / "c")])
+    err = capsys.readouterr().err
+    said = f"tailsitter: error: --out {tmp_path / 'c'}: cannot write the comparison folder (Not a directory)\n"
+    assert code == 2 and err == said
+
+
+def test_a_results_file_that_cannot_be_created_stops_compare_keeping_the_laws_before(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Not a refusal of the law: one line naming the file, exit 2, the first law's folder whole, no comparison."""
+    from cosim.cli import main
+    from cosim.core.results import ResultsWriteError
+
+    simulate = runner.simulate
+
+    def second_cannot_write(run, fmu_dir, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN202
+        if run.law == "mrac-pp":
+            raise ResultsWriteError(f"cannot write {args[4]}: Read-only file system")
+        return simulate(run, fmu_dir, *args, **kwargs)
+
+    monkeypatch.setattr(runner, "simulate", second_cannot_write)
+    out = tmp_path / "c"
+    code = main(["compare", "--engine", "inprocess", "--stop-time", "0.05", "--out", str(out)])
+    err = capsys.readouterr().err.splitlines()
+    said = f"tailsitter: error: cannot write {out / 'mrac-pp' / 'results.csv'}: Read-only file system"
+    assert code == 2 and err[-1] == said
+    assert _json(out / "mrac" / "metrics.json")["complete"] is True
+    assert not (out / "mrac-pp" / "metrics.json").exists() and not (out / "comparison.json").exists()

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from cosim import runner
-from cosim.core.results import CsvStream, Results
+from cosim.core.results import CsvStream, Results, ResultsWriteError
 
 #: The first chunk of 200 rows of the open-loop plant fits (about 44 kB with its header), the second does not.
 CAP = 60_000
@@ -88,8 +88,9 @@ def test_close_closes_the_file_when_its_last_write_fails(tmp_path: Path) -> None
 def test_a_header_that_cannot_be_written_names_the_file(tmp_path: Path) -> None:
     path = tmp_path / "results.csv"
     path.symlink_to("/dev/full")
-    with pytest.raises(OSError, match=f"No space left on device: '{path}'"):
+    with pytest.raises(ResultsWriteError) as info:
         CsvStream(path, ["a"], {}, {})
+    assert str(info.value) == f"cannot write {path}: No space left on device"
     assert _open_on(path) == []
 
 

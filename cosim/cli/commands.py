@@ -168,6 +168,7 @@ def _run_laws(args: argparse.Namespace, runs: dict, fmu_dir: Path, max_abs: dict
     as its partial results, and the laws after it are recorded as not run.
     """
     from .. import runner
+    from ..core.results import ResultsWriteError
     from ..core.stops import catch_sigint, restore_sigint
     from ..paper import compare
 
@@ -189,6 +190,8 @@ def _run_laws(args: argparse.Namespace, runs: dict, fmu_dir: Path, max_abs: dict
                 res = runner.simulate(
                     run, fmu_dir, args.coupling, max_abs, _progress_bar, args.engine, stream, args.stop_on_ground
                 )
+            except ResultsWriteError:
+                raise  # the folder cannot be written: the laws before are whole on disk, the next would fail too
             except TailsitterError as exc:
                 refused[law] = " | ".join(line.strip() for line in str(exc).splitlines() if line.strip())
                 records[law] = compare.refused_law(out, law, run, refused[law])

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import TailsitterError
 from .stops import COMPLETED, StopCause
 
 #: results.csv writes a Boolean as 1 / 0.
@@ -107,13 +108,18 @@ def _parse_column(values: tuple[str, ...], kind: str) -> np.ndarray:
     return np.array([float(v) for v in values], dtype=np.float64)
 
 
+class ResultsWriteError(TailsitterError):
+    """A results file cannot be created or its header written (a full disk, a folder one cannot write)."""
+
+
 class CsvStream:
     """``results.csv`` written as a run goes, flushed in chunks, with ``units.csv`` beside it.
 
     A run killed by any signal leaves a valid CSV of every flushed row: each flush writes whole lines
     only, unbuffered. Reals are written with ``repr`` so they read back to the bit; Booleans as 1 / 0;
-    Strings quoted as CSV needs. A write that fails raises OSError (naming the file when the header
-    cannot be written); :meth:`abandon` then cuts the file back to its last whole row and closes it.
+    Strings quoted as CSV needs. A file that cannot be created or given its header is a
+    :class:`ResultsWriteError` naming it; a row that cannot be written raises OSError, and :meth:`abandon`
+    then cuts the file back to its last whole row and closes it.
 
     Attributes:
         path: The CSV file.
@@ -130,25 +136,29 @@ class CsvStream:
         chunk: int = 200,
     ) -> None:
         path = self.path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         types = types or {}
         typed = bool(types)
-        with open(path.with_name("units.csv"), "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(["column", "unit", "description", *(["type"] if typed else [])])
-            w.writerow(["time", "s", "communication point", *(["Real"] if typed else [])])
-            for n in columns:
-                w.writerow([n, units.get(n, ""), descriptions.get(n, ""), *([types.get(n, "Real")] if typed else [])])
-        self._file = open(path, "wb", buffering=0)  # noqa: SIM115 - closed in close() or abandon()
         self.rows = 0
         self._size = 0  # bytes of whole lines in the file
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with open(path.with_name("units.csv"), "w", newline="") as f:
+                w = csv.writer(f)
+                w.writerow(["column", "unit", "description", *(["type"] if typed else [])])
+                w.writerow(["time", "s", "communication point", *(["Real"] if typed else [])])
+                for n in columns:
+                    typ = [types.get(n, "Real")] if typed else []
+                    w.writerow([n, units.get(n, ""), descriptions.get(n, ""), *typ])
+            self._file = open(path, "wb", buffering=0)  # noqa: SIM115 - closed in close() or abandon()
+        except OSError as exc:
+            raise ResultsWriteError(f"cannot write {exc.filename or path}: {exc.strerror or exc}") from None
         header = io.StringIO()
         csv.writer(header).writerow(["time", *columns])
         try:
             self._write(header.getvalue())
         except OSError as exc:
             self.abandon()
-            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+            raise ResultsWriteError(f"cannot write {path}: {exc.strerror or exc}") from None
         self._lines: list[str] = []
         self._chunk = chunk
         self._formats = [_formatter(types.get(n, "Real")) for n in columns] if typed else None

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import TailsitterError
-from ..core.results import Results
+from ..core.results import Results, ResultsWriteError
 from ..core.stops import StopCause
 from ..runner import Run, figure_note, run_metrics, scenario_figures, stale_note
 from .claims import (
@@ -67,8 +67,12 @@ def _values(values: dict) -> str:
 def write_atomic(path: Path, text: str) -> None:
     """Write ``path`` under a temporary name in its folder, then rename it: a reader sees all of it or none."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise ResultsWriteError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
 def law_dir(out: Path, law: str) -> Path:
@@ -80,12 +84,13 @@ def law_dir(out: Path, law: str) -> Path:
 
 def begin(out: Path, laws: Iterable[str]) -> None:
     """Make ``out`` and remove what an earlier comparison left there: its report and these laws' files."""
-    out.mkdir(parents=True, exist_ok=True)
-    for name in REPORT_FILES:
-        (out / name).unlink(missing_ok=True)
-    for law in laws:
-        for name in LAW_FILES:
-            (law_dir(out, law) / name).unlink(missing_ok=True)
+    files = [out / name for name in REPORT_FILES] + [law_dir(out, law) / name for law in laws for name in LAW_FILES]
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for path in files:
+            path.unlink(missing_ok=True)
+    except OSError as exc:
+        raise ResultsWriteError(f"--out {out}: cannot write the comparison folder ({exc.strerror or exc})") from None
 
 
 def cut_short(run: Run, stop: StopCause) -> str | None:
