@@ -37,7 +37,8 @@ def test_a_refused_law_is_recorded_and_the_other_laws_run(tmp_path: Path) -> Non
     assert K_G_EQUALS_K_E in last and last.endswith("the other laws' results and the comparison are in c/")
     out = tmp_path / "c"
     mrac = _json(out / "mrac" / "metrics.json")
-    assert mrac["complete"] is True and mrac["final_time"] == 0.05 and mrac["cut_short"] is None
+    assert mrac["complete"] is True and mrac["final_time"] == 0.05
+    assert mrac["cut_short"] == "ran to --stop-time 0.05 s, before the scenario's 50 s"  # no verdict on 0.05 s
     assert len(Results.read_csv(out / "mrac" / "results.csv").time) == 51
     pp = _json(out / "mrac-pp" / "metrics.json")
     assert pp["complete"] is False and K_G_EQUALS_K_E in pp["refused"] and pp["final_time"] is None

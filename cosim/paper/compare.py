@@ -98,9 +98,12 @@ def cut_short(run: Run, stop: StopCause) -> str | None:
 
     SIGINT and a failed write are not the law's; a limit is, if it is one of the scenario's runaway limits, not
     if the command set it (``--max-abs``). A non-finite value, the ground and a refused step are the flight's.
+    A run asked to end before the scenario's horizon (``--stop-time``) says nothing of the rest of the flight.
     """
     if stop.kind in ("interrupted", "write-failed"):
         return stop.message
+    if run.scenario is not None and run.stop_time < run.scenario.stop_time:
+        return f"ran to --stop-time {run.stop_time:g} s, before the scenario's {run.scenario.stop_time:g} s"
     if stop.kind == "limit":
         ours = run.scenario.limits if run.scenario is not None else {}
         if stop.variable not in ours or float(ours[stop.variable]) != stop.limit:
