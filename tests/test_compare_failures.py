@@ -44,7 +44,7 @@ def test_a_refused_law_is_recorded_and_the_other_laws_run(tmp_path: Path) -> Non
     assert pp["complete"] is False and K_G_EQUALS_K_E in pp["refused"] and pp["final_time"] is None
     assert not (out / "mrac-pp" / "results.csv").exists()
     summary = _json(out / "comparison.json")
-    assert summary["cut_short"] == {"mrac-pp": f"refused: {pp['refused']}"}
+    assert summary["cut_short"] == {"mrac-pp": f"refused: {pp['refused']}", "mrac": mrac["cut_short"]}
     first = summary["claims"][0]
     assert first["verdict"] == "undecided" and first["evidence"].startswith("undecided, MRAC-PP was refused: ")
     text = (out / "comparison.md").read_text()
