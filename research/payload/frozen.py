@@ -89,12 +89,13 @@ def _replace(p: ControllerParams, **changes: float) -> ControllerParams:
     return dataclasses.replace(p, **changes)
 
 
-def pitch_mode(J: np.ndarray) -> complex:
+def pitch_mode(J: np.ndarray, band: tuple[float, float] = (2.0, 8.0)) -> complex:
     """The pitch-position mode of a frozen-loop Jacobian: the least damped oscillatory eigenvalue (Im s > 0.3 rad/s,
-    2 <= |s| <= 8 rad/s) among those whose participation factors are mostly the plant's (not x_ref's); NaN if none."""
+    |s| in ``band``) among those whose participation factors are mostly the plant's (not x_ref's); NaN if none."""
     ev, V = np.linalg.eig(J)
     P = np.abs(V * np.linalg.inv(V).T)  # participation factors
-    cands = [i for i in range(len(ev)) if ev[i].imag > 0.3 and 2.0 <= abs(ev[i]) <= 8.0 and P[:6, i].sum() > 0.5]
+    plant = [i for i in range(len(ev)) if ev[i].imag > 0.3 and P[:6, i].sum() > 0.5]
+    cands = [i for i in plant if band[0] <= abs(ev[i]) <= band[1]]
     if not cands:
         return complex(math.nan, math.nan)
     return complex(ev[max(cands, key=lambda i: ev[i].real / abs(ev[i]))])

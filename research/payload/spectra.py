@@ -8,7 +8,8 @@ python research/payload/spectra.py      (~20 s; needs the flights of queue.sh in
 2. At hover at x = 110 m with the nominal gains and the weight learned (Theta_outer(5,2) = the true m): the pitch
    mode for masses 0.8 ... 1.2, I_y 0.8 ... 1.2, and one change at a time (K_g(t0), the inner reference model).
 
-The pitch mode is :func:`frozen.pitch_mode`: the least damped oscillatory plant mode in 2-8 rad/s.
+The pitch mode is :func:`frozen.pitch_mode`: the least damped oscillatory plant mode in 2-8 rad/s (3-4.6 rad/s
+along the flights, :data:`FLIGHT_BAND`).
 Writes research/payload/out/spectra.json.
 """
 
@@ -26,6 +27,9 @@ from fmus.controller.state_tracking import StateTrackingController
 from fmus.plant.dynamics import PlantParameters
 
 MASSES = (0.8, 0.9, 1.0, 1.1, 1.2)
+#: Frequencies [rad/s] of the pitch-position mode along the reproduction flights (3.8-4.4 at hover): outside it, a
+#: point far from hover, where the mode has split or moved, is reported as NaN (a gap in the figure).
+FLIGHT_BAND = (3.0, 4.6)
 #: Index of Theta_outer(5,2) (the gain of the g regressor in the z column of K_outer) in the flat gain vector.
 G_ROW = 5 + 10 * 2 + 1
 
@@ -40,7 +44,7 @@ def along_flight(label: str, mass: float, values: dict | None = None) -> list[di
         for key, smooth in (("as_is", False), ("smooth", True)):
             loop, w = loop_at(snap, values, plant, smooth_58=smooth)
             J = loop.jacobian(w)
-            s = pitch_mode(J)
+            s = pitch_mode(J, FLIGHT_BAND)
             row[key] = [s.real, s.imag]
             row[key + "_max_re"] = float(np.max(np.linalg.eigvals(J).real))
         rows.append(row)
