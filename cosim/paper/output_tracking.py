@@ -34,7 +34,7 @@ OUTPUT_TRACKING_DEVIATIONS = (
         justification=(
             "DESIGN 5.3: with e~' = A~ e~ + B~ dK~^T pi, only the minus sign cancels 2 e~^T P B~ dK~^T pi in dV/dt "
             "(fmus/controller/output_laws.py); with the plus sign the cross term doubles. Reverted alone, the "
-            "bound is left at 0.30 s."
+            "bound is left at 0.392 s."
         ),
         literal={"controller.output_sign": "printed"},
         value={"controller.output_sign": "lyapunov"},
@@ -57,7 +57,7 @@ OUTPUT_TRACKING_DEVIATIONS = (
         justification=(
             "K~_g(t0) is unspecified (nonzero, != K~_e). K~_e has entries up to 4e3 (A~_transient at -10^4); "
             "K~_e/2 is a loop far beyond what a 1 ms sampled loop can hold. Reverted alone, the bound is left at "
-            "10.41 s (ideal actuation: at 0.072 s)."
+            "10.46 s (ideal actuation: at 0.080 s)."
         ),
         literal={"controller.K_g0_scale": 0.5},
         value={"controller.K_g0_scale": 0.001},
