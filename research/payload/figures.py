@@ -88,7 +88,8 @@ def spectra() -> None:
     for name, kw, ls in (
         ("reproduction (5 rad/s, zeta 0.4)", {}, "-"),
         ("K_g(t0) = 1e-4 K_e", {"K_g_scale": 1e-4}, ":"),
-        ("payload: inner 6 rad/s, zeta 0.6", {"K_P_inner": 36.0, "K_D_inner": 7.2}, "--"),
+        ("inner 6 rad/s, zeta 0.6", {"K_P_inner": 36.0, "K_D_inner": 7.2}, (0, (1, 3))),
+        ("payload: inner 6 rad/s, zeta 0.4", {"K_P_inner": 36.0, "K_D_inner": 4.8}, "--"),
     ):
         for inertia, col in ((0.8, "tab:green"), (1.0, "tab:blue"), (1.2, "tab:red")):
             z = [damping(hover_modes(lam=1 / m, mu=1 / inertia, **kw)[0]) for m in ms]
@@ -99,7 +100,7 @@ def spectra() -> None:
     ax[1].set_title("hover, nominal gains; I_y x 0.8 green, 1.0 blue, 1.2 red", fontsize=10)
     ax[1].legend(fontsize=7, loc="upper left")
     ax[1].set_ylim(-0.15, 0.6)
-    for kw, mk, name in (({}, "o", "reproduction"), ({"K_P_inner": 36.0, "K_D_inner": 7.2}, "s", "payload")):
+    for kw, mk, name in (({}, "o", "reproduction"), ({"K_P_inner": 36.0, "K_D_inner": 4.8}, "s", "payload")):
         for m in (0.8, 0.9, 1.0, 1.1, 1.2):
             s = hover_modes(lam=1 / m, **kw)[0]
             ax[2].plot(s.real, s.imag, mk, color=COLORS[m], mfc="none" if name == "payload" else COLORS[m])
@@ -121,7 +122,7 @@ ROLES = (
     ("dz_off_m0.9", "(58) without its dead zone (eps_X = eps_Z = 1e-9 N)"),
     ("full_m0.9", "(63)/(64) cases 4/5 'full' (no thrust cut)"),
     ("kg1e-4_m0.9", "K_g(t0) = 1e-4 K_e (not 1e-3)"),
-    ("in6_m0.9_I1.0", "inner reference model 6 rad/s, zeta 0.6 (payload)"),
+    ("pay_m0.9_I1.0", "inner reference model 6 rad/s, zeta 0.4 (the payload extension)"),
 )
 
 
@@ -156,12 +157,13 @@ def extension() -> None:
     fig, ax = plt.subplots(2, 2, figsize=(14, 7), sharex=True)
     cols = ("tab:red", "tab:orange", "tab:blue", "tab:green", "tab:purple")
     for (m, i), col in zip(CORNERS, cols, strict=True):
-        for j, label in enumerate(("nominal" if (m, i) == (1.0, 1.0) else f"rep_m{m}_I{i}", f"in6_m{m}_I{i}")):
+        for j, label in enumerate(("nominal" if (m, i) == (1.0, 1.0) else f"rep_m{m}_I{i}", f"pay_m{m}_I{i}")):
             c = load(label)
             end = "" if len(c["t"]) > 4900 else f", stopped at {c['t'][-1]:.1f} s"
             ax[0, j].plot(c["t"], c["theta"], color=col, lw=0.9, label=f"m {m:g}, I_y {i:g}{end}")
             ax[1, j].semilogy(c["t"], c["eMe"] / c["level"][0], color=col, lw=0.9)
-    for j, title in enumerate(("reproduction preset", "payload extension: inner reference model 6 rad/s, zeta 0.6")):
+    titles = ("reproduction preset", "payload extension: inner reference model 6 rad/s (zeta 0.4 kept)")
+    for j, title in enumerate(titles):
         ax[0, j].set_title(title, fontsize=10)
         ax[0, j].set_ylim(-0.5, 3.3)
         ax[0, j].legend(fontsize=8, loc="lower left")

@@ -72,8 +72,8 @@ HOVER_VARIANTS = {
     "K_g(t0) = 3e-3 K_e": {"K_g0_scale": 3e-3},
     "inner 5 rad/s, zeta 0.6 (K_D 6)": {"K_D_inner": 6.0},
     "inner 5 rad/s, zeta 0.72 (K_D 7.2)": {"K_D_inner": 7.2},
-    "inner 6 rad/s, zeta 0.4 (K_P 36, K_D 4.8)": {"K_P_inner": 36.0, "K_D_inner": 4.8},
-    "inner 6 rad/s, zeta 0.6 (payload)": {"K_P_inner": 36.0, "K_D_inner": 7.2},
+    "inner 6 rad/s, zeta 0.4 (payload extension)": {"K_P_inner": 36.0, "K_D_inner": 4.8},
+    "inner 6 rad/s, zeta 0.6": {"K_P_inner": 36.0, "K_D_inner": 7.2},
 }
 
 
