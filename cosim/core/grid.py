@@ -23,8 +23,9 @@ from .errors import SystemDescriptionError
 #: The clocks of the grid (module text).
 CLOCKS = ("float", "nanoseconds", "sum")
 
-#: Most communication points a run may have (the recorded table is preallocated: 8 bytes a value).
-MAX_POINTS = 50_000_000
+#: Most values a run may preallocate (8 bytes each, 400 MB): the grid's times, the recorded table (rows x columns
+#: recorded) and the columns kept at every step besides (:func:`check_cells`). The grid alone is one column.
+MAX_CELLS = 50_000_000
 
 
 class TimeGrid:
@@ -48,10 +49,10 @@ class TimeGrid:
         if not stop > start:
             raise SystemDescriptionError(f"stop time {stop!r} must be after the start time {start!r}")
         span = (stop - start) / h
-        if span > MAX_POINTS:
+        if span + 1 > MAX_CELLS:
             raise SystemDescriptionError(
-                f"{stop - start:g} s with a step of {h:g} s are {span:.3g} steps: more than {MAX_POINTS:g}; "
-                "take a larger step or a shorter run"
+                f"{stop - start:g} s with a step of {h:g} s are {span:.3g} steps: more than {MAX_CELLS:g} values of "
+                "time alone; take a larger step or a shorter run"
             )
         whole = int(round(span))
         if whole >= 1 and abs(start + whole * h - stop) <= 1e-9 * max(1.0, abs(stop)):
@@ -89,3 +90,18 @@ class TimeGrid:
         if self._steps is not None:
             return float(self._steps[k])
         return self.last_step if k == self.n - 1 else self.h
+
+
+def check_cells(grid: TimeGrid, rows: int, columns: int, every_step: int = 0, fewer: str = "") -> int:
+    """The values a run preallocates: the grid's n + 1 times, ``rows`` x ``columns`` recorded and ``every_step``
+    columns at every point; a one-line error if more than :data:`MAX_CELLS` (``fewer`` names what thins them)."""
+    points = grid.n + 1
+    cells = points + rows * columns + points * every_step
+    if cells > MAX_CELLS:
+        besides = f" and {every_step} at every step" if every_step else ""
+        raise SystemDescriptionError(
+            f"{grid.times[-1] - grid.times[0]:g} s with a step of {grid.h:g} s record {rows} rows of {columns} "
+            f"columns{besides}: {cells:.3g} values, more than {MAX_CELLS:g}; take a larger step or a shorter run, "
+            f"or record fewer rows or columns{f' ({fewer})' if fewer else ''}"
+        )
+    return cells

@@ -20,6 +20,11 @@ reach by N Jacobi sweeps); ``zero-inputs`` writes 0 to every connected input, as
 Jacobi sampling (``jacobi_sample``): ``after-step`` (default; libcosim, fmpy.ssp) records the outputs
 read right after the step; ``after-exchange`` (ecos) re-reads them once the new inputs are written.
 
+Recording (``recording``, :mod:`~cosim.core.selection`): every output at every communication point by
+default; a :class:`~cosim.core.selection.Recording` thins the table (the columns matching its patterns, the rows
+of its output interval and the last row) while the units keep their step and the stop rules check every
+output at every point.
+
 A run stops at the first communication point where a rule of :class:`~cosim.core.stops.StopRules`
 fires, a unit refuses a call (nothing but what its state allows is called on it afterwards), a unit
 asks to end (fmi2Terminated: a normal end, its last row at the unit's own last time), the CSV stream
@@ -33,10 +38,11 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from .errors import FmuError, SystemDescriptionError
-from .grid import TimeGrid
+from .grid import TimeGrid, check_cells
 from .plan import auto_connections, check_connections, evaluation_order, routes_into
 from .recording import Recorder, after_write_failure
 from .results import Results
+from .selection import Recording, Selection, select
 from .stepper import WARNING, CallFailed, Stepper
 from .stops import COMPLETED, StopCause, StopRules, catch_sigint, restore_sigint
 from .system import Connection
@@ -209,6 +215,7 @@ class Kernel:
         stream: Path | None = None,
         stop_on_ground: bool | str = False,
         clock: str = "float",
+        recording: Recording | None = None,
     ) -> Results:
         """Run from ``start_time`` to ``stop_time`` with communication step ``step``.
 
@@ -218,19 +225,33 @@ class Kernel:
         CSV file as the run goes (flushed in chunks), so a killed run leaves the rows before the kill; a write
         that fails ends the run with the cause ``write-failed`` naming the file, every step in its Results
         (:mod:`~cosim.core.recording`). ``clock`` is the time grid's arithmetic (:data:`~cosim.core.grid.CLOCKS`;
-        ``nanoseconds``: libcosim's). SIGINT (Ctrl-C), from initialization on, ends the run at the current step
+        ``nanoseconds``: libcosim's). ``recording`` chooses the recorded columns and rows (None: every output at
+        every point; :meth:`selection`). SIGINT (Ctrl-C), from initialization on, ends the run at the current step
         with the reason :data:`INTERRUPTED`. Calling :meth:`run` again starts from fresh instances.
         """
         grid = TimeGrid(start_time, stop_time, step, clock)
         rules = StopRules(self.real_columns, max_abs, stop_on_ground, components=list(self.units))
+        chosen = self.selection(recording, grid)  # a bad pattern or interval fails before any unit runs
         interrupted: list[bool] = []
         previous = catch_sigint(interrupted)  # from here: a Ctrl-C in initialization ends the run at t_0
         try:
             self.initialize(start_time, stop_time)
-            rec = Recorder(self._seq, self.columns, self.real_columns, self.types, grid.times, rules, stream)
+            rec = Recorder(self._seq, self.columns, self.real_columns, self.types, grid.times, rules, stream, chosen)
             return self._steps_of(grid, rec, interrupted, progress)
         finally:
             restore_sigint(previous)
+
+    def selection(self, recording: Recording | None, grid: TimeGrid) -> Selection:
+        """The columns and rows ``recording`` asks of these units on ``grid``, within the kernel's memory bound.
+
+        A one-line error for a pattern that matches no output, an interval that is not a multiple of the step, or
+        a table of more than :data:`~cosim.core.grid.MAX_CELLS` values (rows x columns recorded).
+        """
+        chosen = select(recording, self.columns, self.real_columns, grid.h)
+        r = recording or Recording()
+        fewer = f"{r.interval_name}, {r.patterns_name}"
+        check_cells(grid, chosen.rows(grid.n), len(chosen.columns), len(chosen.every_step), fewer)
+        return chosen
 
     def _steps_of(
         self, grid: TimeGrid, rec: Recorder, interrupted: list[bool], progress: Callable[[int, int], None] | None
@@ -267,7 +288,7 @@ class Kernel:
             msg = f"the step from t = {times[k]:.6g} s failed: {type(exc).__name__}: {exc}"
             cause = StopCause("call-failed", msg, float(times[k]), detail=f"{type(exc).__name__}: {exc}")
         except KeyboardInterrupt:
-            t_last = times[rec.last]
+            t_last = times[max(rec.last, 0)]
             cause = StopCause("interrupted", f"{INTERRUPTED} at t = {t_last:.6g} s", float(t_last))
         finally:
             failure = rec.close()  # the stream is closed whatever ended the run

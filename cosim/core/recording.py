@@ -1,10 +1,12 @@
-"""The recorded table of a run and its CSV stream: every output at every communication point.
+"""The recorded table of a run and its CSV stream: the outputs a :class:`~.selection.Selection` names.
 
-The kernel records one row per communication point (the Real outputs in a float64 table, the others in an
-object table) and hands the new rows to ``results.csv`` as the run goes. A write that fails (a full disk, a
-file made read-only, a folder that went away) ends the stream, never the table: the file is cut back to its
-last whole row and closed, and the run ends with a ``write-failed`` cause naming the file, its Results
-holding every step computed.
+The kernel hands the Recorder every communication point: the row of every output is checked by the stop rules
+there, whatever is recorded. The recorded columns of the kept rows (t_0, every ``every``-th point and the last
+row, :mod:`.selection`) go into the table (the Real outputs in a float64 table, the others in an object table)
+and, as the run goes, to ``results.csv``; while the rows thin, the ``every_step`` columns are also kept at every
+point, in memory (:attr:`Results.every_step`). A write that fails (a full disk, a file made read-only, a folder
+that went away) ends the stream, never the table: the file is cut back to its last whole row and closed, and
+the run ends with a ``write-failed`` cause naming the file, its Results holding every row recorded.
 """
 
 from __future__ import annotations
@@ -15,20 +17,22 @@ from pathlib import Path
 import numpy as np
 
 from .results import CsvStream, Results
+from .selection import Selection
 from .stepper import Stepper
 from .stops import StopCause, StopRules
 
 
 class Recorder:
-    """The rows of one run, checked by its stop rules and streamed to CSV.
+    """The rows of one run, checked by its stop rules, kept as ``selection`` says and streamed to CSV.
 
     Args:
         seq: The units in evaluation order (their output buffers are read at each :meth:`record`).
-        columns: Every recorded column (``unit.output``), Real columns: the Real ones, in that order.
+        columns: Every output column (``unit.output``); real_columns: the Real ones, in that order.
         types: The FMI type of each column that is not Real.
-        times: The communication points (row ``k`` is at ``times[k]``).
-        rules: The stop rules each row is checked against.
+        times: The communication points (point ``k`` is at ``times[k]``).
+        rules: The stop rules each point is checked against.
         stream: The CSV file written as the run goes, or None.
+        selection: The recorded columns and rows (None: every output at every point).
     """
 
     def __init__(
@@ -40,11 +44,21 @@ class Recorder:
         times: np.ndarray,
         rules: StopRules,
         stream: Path | None = None,
+        selection: Selection | None = None,
     ) -> None:
-        self.columns, self.real_columns, self.types = columns, real_columns, types
-        self.times, self.rules = times, rules
-        rows = len(times)
-        self.real = np.empty((rows, len(real_columns)))
+        sel = selection or Selection(tuple(columns))
+        self.selection, self.times, self.rules = sel, times, rules
+        self.columns = list(sel.columns)
+        self.types = {c: types[c] for c in self.columns if c in types}
+        self.real_columns = [c for c in self.columns if c not in types]
+        self._every = sel.every
+        real_index = {c: i for i, c in enumerate(real_columns)}
+        # every step, every Real output: the table's own rows (no copy), else a row buffer copied from
+        self._direct = sel.every == 1 and self.real_columns == list(real_columns)
+        capacity = sel.rows(len(times) - 1)
+        self.real = np.empty((capacity, len(self.real_columns)))
+        self._row = np.empty(len(real_columns))
+        self._real_pick = np.array([real_index[c] for c in self.real_columns], dtype=np.intp)
         self._real_slices = []
         col = 0
         for unit in seq:
@@ -52,49 +66,81 @@ class Recorder:
             self._real_slices.append((unit.out["Real"], slice(col, col + width)))
             col += width
         # Values that are not Real, in column order: (the unit's buffer of that kind, index in it).
-        self._others = []
+        sources = {}
         for unit in seq:
             index = {v.name: i for vs in unit.out_vars.values() for i, v in enumerate(vs)}
-            self._others += [(unit.out[v.kind], index[v.name]) for v in unit.outputs if v.kind != "Real"]
-        self.other = np.empty((rows, len(self._others)), dtype=object) if self._others else None
-        self._order = _column_sources(columns, types) if self._others else None
-        self.units = {f"{u.name}.{v.name}": v.unit for u in seq for v in u.outputs}
-        self.descriptions = {f"{u.name}.{v.name}": v.description for u in seq for v in u.outputs}
-        self.sink = CsvStream(stream, columns, self.units, self.descriptions, types) if stream is not None else None
-        self.last = 0  # the last recorded row
+            for v in unit.outputs:
+                if v.kind != "Real":
+                    sources[f"{unit.name}.{v.name}"] = (unit.out[v.kind], index[v.name])
+        self._others = [sources[c] for c in self.columns if c in types]
+        self._orow: list[object] = [None] * len(self._others)
+        self.other = np.empty((capacity, len(self._others)), dtype=object) if self._others else None
+        self._order = _column_sources(self.columns, self.types) if self._others else None
+        self._kept = np.zeros(capacity, dtype=np.intp)  # the point of each kept row
+        self.rows = 0  # rows kept
+        self._dense_pick = np.array([real_index[c] for c in sel.every_step], dtype=np.intp)
+        self.dense = np.empty((len(times), len(sel.every_step))) if sel.every > 1 else None
+        units = {f"{u.name}.{v.name}": v.unit for u in seq for v in u.outputs}
+        descriptions = {f"{u.name}.{v.name}": v.description for u in seq for v in u.outputs}
+        self.units = {c: units[c] for c in self.columns}
+        self.descriptions = {c: descriptions[c] for c in self.columns}
+        self._dense_meta = ({c: units[c] for c in sel.every_step}, {c: descriptions[c] for c in sel.every_step})
+        self.sink = (
+            CsvStream(stream, self.columns, self.units, self.descriptions, self.types) if stream is not None else None
+        )
+        self.last = -1  # the last point recorded
         self._streamed = 0  # rows handed to the sink
 
     def record(self, k: int) -> StopCause | None:
-        """Record the units' outputs as row ``k``; the stop rule it breaks, or None."""
+        """Record the units' outputs at point ``k`` (kept if ``k`` is a multiple of ``every``); the rule it breaks."""
         self.last = k
-        row = self.real[k]
+        keep = k % self._every == 0
+        row = self.real[self.rows] if self._direct else self._row
         for values, sl in self._real_slices:
             row[sl] = values
-        if self.other is not None:
-            orow = self.other[k]
-            for j, (values, i) in enumerate(self._others):
-                orow[j] = values[i]
+        for j, (values, i) in enumerate(self._others):
+            self._orow[j] = values[i]
+        if self.dense is not None:
+            self.dense[k] = row[self._dense_pick]
+        if keep:
+            self._keep(k, row)
         return self.rules.check(row, self.times[k])
 
+    def _keep(self, k: int, row: np.ndarray) -> None:
+        i = self.rows
+        if not self._direct:
+            self.real[i] = row[self._real_pick]
+        if self.other is not None:
+            self.other[i] = self._orow
+        self._kept[i] = k
+        self.rows = i + 1
+
+    def finish(self) -> None:
+        """Keep the last point recorded as the last row if it is not one already (the end of a run is always kept)."""
+        if self.last >= 0 and (self.rows == 0 or self._kept[self.rows - 1] != self.last):
+            self._keep(self.last, self._row)
+
     def flush(self) -> StopCause | None:
-        """Hand the rows recorded since the last call to the stream; the ``write-failed`` cause if a write failed."""
+        """Hand the rows kept since the last call to the stream; the ``write-failed`` cause if a write failed."""
         sink = self.sink
         if sink is None:
             return None
-        times, real, other, order = self.times, self.real, self.other, self._order
+        times, kept, real, other, order = self.times, self._kept, self.real, self.other, self._order
         try:
-            for i in range(self._streamed, self.last + 1):
+            for i in range(self._streamed, self.rows):
                 if order is None:
-                    sink.append(times[i], real[i])
+                    sink.append(times[kept[i]], real[i])
                 else:
-                    sink.append(times[i], [real[i, j] if is_real else other[i, j] for is_real, j in order])  # type: ignore[index]
+                    sink.append(times[kept[i]], [real[i, j] if is_real else other[i, j] for is_real, j in order])  # type: ignore[index]
                 self._streamed = i + 1
         except OSError as exc:
             return self._failed(exc)
         return None
 
     def close(self) -> StopCause | None:
-        """Write the rows not written yet and close the stream (closed whatever happens); the cause if a write fails."""
+        """Keep the last row, write the rows not written yet and close the stream (closed whatever happens); the
+        cause if a write fails."""
+        self.finish()
         cause = self.flush()
         if self.sink is not None:
             try:
@@ -108,15 +154,17 @@ class Recorder:
         sink, self.sink = self.sink, None
         assert sink is not None
         sink.abandon()
-        t = float(self.times[self.last])
-        kept = f"rows up to t = {self.times[sink.rows - 1]:.6g} s" if sink.rows else "no row"
+        t = float(self.times[max(self.last, 0)])
+        kept = f"rows up to t = {self.times[self._kept[sink.rows - 1]]:.6g} s" if sink.rows else "no row"
         reason = exc.strerror or str(exc)
-        msg = f"write-failed: {sink.path}: {reason} at t = {t:.6g} s (the results hold every step; the file {kept})"
+        held = "every step" if self._every == 1 else "every row recorded"
+        msg = f"write-failed: {sink.path}: {reason} at t = {t:.6g} s (the results hold {held}; the file {kept})"
         return StopCause("write-failed", msg, t, detail=f"{sink.path}: {reason}")
 
     def results(self, cause: StopCause, wall_time: float | None) -> Results:
-        """The rows up to the last recorded one as :class:`Results`, ended by ``cause``."""
-        n = self.last + 1
+        """The rows kept up to the last recorded point as :class:`Results`, ended by ``cause``."""
+        self.finish()
+        n = self.rows
         real_index = {c: i for i, c in enumerate(self.real_columns)}
         other_index = {c: i for i, c in enumerate(c for c in self.columns if c in self.types)}
         columns: dict[str, np.ndarray] = {}
@@ -125,16 +173,24 @@ class Recorder:
                 columns[c] = self.real[:n, real_index[c]].copy()
             else:
                 columns[c] = _typed(self.other[:n, other_index[c]], self.types[c])  # type: ignore[index]
+        every_step = None
+        if self.dense is not None:
+            points = self.last + 1
+            dense = {c: self.dense[:points, j].copy() for j, c in enumerate(self.selection.every_step)}
+            every_step = Results(
+                self.times[:points].copy(), dense, *self._dense_meta, cause.completed, str(cause), wall_time, cause
+            )
         return Results(
-            self.times[:n].copy(),
+            self.times[self._kept[:n]],
             columns,
-            self.units,
-            self.descriptions,
+            dict(self.units),
+            dict(self.descriptions),
             cause.completed,
             str(cause),
             wall_time,
             cause,
             dict(self.types),
+            every_step,
         )
 
 

@@ -1,4 +1,4 @@
-"""Recorded co-simulation results: time series of every output, with units and types; CSV as a run goes."""
+"""Recorded co-simulation results: time series of the recorded outputs, with units and types; CSV as a run goes."""
 
 from __future__ import annotations
 
@@ -32,6 +32,9 @@ class Results:
         wall_time_s: Wall-clock time of the stepping loop [s], if measured.
         stop: The structured cause (:class:`~cosim.core.stops.StopCause`).
         types: FMI type of each column that is not Real.
+        every_step: When the rows were thinned (an output interval, :mod:`~cosim.core.selection`): the columns
+            kept at every communication point (those the metrics integrate over time), up to the same end; None
+            when every communication point is a row.
     """
 
     time: np.ndarray
@@ -43,6 +46,7 @@ class Results:
     wall_time_s: float | None = None
     stop: StopCause | None = None
     types: dict[str, str] = field(default_factory=dict)
+    every_step: Results | None = None
 
     def __post_init__(self) -> None:
         if self.stop is None:
@@ -58,6 +62,13 @@ class Results:
 
     def __contains__(self, key: str) -> bool:
         return key == "time" or key in self.columns
+
+    def at_every_step(self) -> Results:
+        """The results at every communication point: :attr:`every_step` if the rows were thinned, else these.
+
+        What a metric integrated over time reads, so that a thinned run's metrics are the full run's, to the bit.
+        """
+        return self.every_step if self.every_step is not None else self
 
     def write_csv(self, path: Path) -> None:
         """Write ``results.csv`` (time and every column) and ``units.csv`` beside it."""
