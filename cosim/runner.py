@@ -13,10 +13,13 @@ from .core.grid import TimeGrid
 from .core.kernel import Kernel
 from .core.master import Master
 from .core.results import Results
+from .core.selection import Recording, interval_steps
 from .core.stops import StopRules
-from .core.system import System, fmu_filename, fmu_path
+from .core.system import System, fmu_filename, fmu_path, read_recording
 from .loop.disturbances import Disturbances
 from .loop.systems import NO_DISTURBANCES, closed_loop, load, with_disturbances
+from .paper import metrics as _m
+from .paper.columns import FIGURE_COLUMNS, METRIC_COLUMNS
 from .paper.scenario import title_note
 
 DEFAULT_OPEN_LOOP_STOP = 10.0
@@ -50,6 +53,8 @@ class Run:
     deviations: tuple[scenarios.Deviation, ...] = field(default=())
     diagnostic: scenarios.Diagnostic | None = None
     disturbances: Disturbances = NO_DISTURBANCES
+    #: The user's recording (``--output-interval``, ``--record``, a system file's ``"recording"``); None: all.
+    recording: Recording | None = None
 
 
 def coerce(value: str) -> float | str:
@@ -72,6 +77,7 @@ def prepare(
     without: tuple[str, ...] = (),
     diagnostic: str | None = None,
     disturbances: Disturbances = NO_DISTURBANCES,
+    recording: Recording | None = None,
 ) -> Run:
     """Resolve the command-line choices into a :class:`Run`.
 
@@ -80,6 +86,7 @@ def prepare(
     with its own parameters. ``sets`` come last and win. ``diagnostic`` names one of the scenario's
     :class:`~cosim.paper.scenario.Diagnostic` (a labelled non-vehicle run: its system and values on top of the preset).
     ``disturbances`` wires the optional components of DESIGN 10 into the system, with their presets (before ``sets``).
+    ``recording`` (the options) wins, key by key, over the ``"recording"`` of a system file (:func:`recording_for`).
     """
     sets = {k: _user_path(k, coerce(v)) for k, v in (sets or {}).items()}
     if scenario is not None:
@@ -117,7 +124,25 @@ def prepare(
     if disturbances.components:
         run.label += f" + {disturbances.label()}"
     run.system = run.system.with_parameters(sets)
+    in_file = read_recording(system) if system else None
+    run.recording = recording.over(in_file) if recording is not None else in_file
+    if run.recording is not None and run.recording.interval is not None:  # before any FMU is built
+        interval_steps(run.recording.interval, run.step, run.recording.interval_name)
     return run
+
+
+def recording_for(run: Run) -> Recording | None:
+    """What a run records: the user's recording with the columns its metrics (every step) and figures need.
+
+    None (the user chose nothing) records every output at every step. Otherwise the columns of
+    :data:`METRIC_COLUMNS` (and, for a scenario, :data:`FIGURE_COLUMNS` and :data:`LAST_SECONDS_COLUMNS`) are
+    recorded whatever the patterns, and the metric columns are also kept at every step in memory while the rows
+    thin, so that metrics.json is the unthinned run's to the bit and only results.csv thins.
+    """
+    if run.recording is None:
+        return None
+    figures = (*FIGURE_COLUMNS, *LAST_SECONDS_COLUMNS) if run.scenario is not None else ()
+    return run.recording.needing(keep=(*METRIC_COLUMNS, *figures), every_step=METRIC_COLUMNS)
 
 
 def _user_path(key: str, value: object) -> object:
@@ -200,10 +225,11 @@ def check(
     grid = TimeGrid(0.0, run.stop_time, run.step)
     with make_kernel(run.system, fmu_dir, coupling, engine) as kernel:
         StopRules(kernel.real_columns, run_limits(run, limits), stop_on_ground, components=list(kernel.units))
+        chosen = kernel.selection(recording_for(run), grid)
         kernel.initialize(0.0, run.stop_time)
-        columns = len(kernel.columns)
+    rows = f", a row every {chosen.every} steps and the last" if chosen.every > 1 else ""
     return (
-        f"{run.label}: {len(run.system.components)} components, {columns} recorded columns, "
+        f"{run.label}: {len(run.system.components)} components, {len(chosen.columns)} recorded columns{rows}, "
         f"{grid.n} steps of {run.step:g} s to {run.stop_time:g} s on the {engine} engine ({coupling}): ready"
     )
 
@@ -230,6 +256,7 @@ def simulate(
                 progress=callback,
                 stream=stream,
                 stop_on_ground=stop_on_ground,
+                recording=recording_for(run),
             )
     finally:
         if callback is not None and hasattr(callback, "close"):
@@ -237,11 +264,14 @@ def simulate(
 
 
 def run_metrics(run: Run, results: Results) -> dict:
-    """metrics.json content: the metrics, the run's settings and its deviations."""
-    from .paper.metrics import compute_metrics, error_columns
+    """metrics.json content: the metrics, the run's settings and its deviations.
 
-    columns = error_columns(run.law, results)
-    metrics = compute_metrics(results, columns, step=run.step, wall_time_s=results.wall_time_s)
+    Computed at every step (:meth:`Results.at_every_step`) whatever results.csv keeps: an output interval leaves the
+    numbers as they are, to the bit.
+    """
+    every = results.at_every_step()
+    columns = _m.error_columns(run.law, every)
+    metrics = _m.compute_metrics(every, columns, step=run.step, wall_time_s=results.wall_time_s)
     metrics["run"] = {
         "label": run.label,
         "scenario": run.scenario.name if run.scenario else None,
@@ -253,6 +283,8 @@ def run_metrics(run: Run, results: Results) -> dict:
     }
     if run.disturbances.components:  # only when on: with all off, metrics.json is what it always was
         metrics["run"]["disturbances"] = run.disturbances.to_json()
+    if run.recording is not None:  # likewise: only what the user chose, never the numbers
+        metrics["run"]["recording"] = run.recording.to_json()
     return metrics
 
 

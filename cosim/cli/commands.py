@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..core.errors import TailsitterError
-from .options import assignments, disturbances, limits
+from .options import assignments, disturbances, limits, recording
 
 
 def _progress_bar(n: int):  # noqa: ANN202 - returns a callback
@@ -43,6 +43,7 @@ def _prepare(args: argparse.Namespace, scenario: str | None):  # noqa: ANN202 - 
         without=tuple(args.without),
         diagnostic=getattr(args, "diagnostic", None),
         disturbances=disturbances(args),
+        recording=recording(args),
     )
 
 
@@ -134,6 +135,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             controller=args.controller,
             diagnostic=args.diagnostic,
             disturbances=disturbances(args),
+            recording=recording(args),
         )
         for law in (args.laws or sc.laws)
     }

@@ -17,6 +17,7 @@ from typing import NoReturn
 
 from ..core.errors import TailsitterError
 from ..core.kernel import COUPLINGS
+from ..core.selection import Recording
 from ..loop.disturbances import WIND_MODES, Disturbances
 
 #: Largest number of timed runs ``bench`` accepts.
@@ -168,7 +169,32 @@ def add_run_options(
     p.add_argument("--stop-on-ground", action="store_true", help="stop when plant.z > 0 after take-off")
     p.add_argument("--engine", default="fmu", choices=["fmu", "inprocess"], help="FMUs through FMI, or in-process")
     p.add_argument("--out", default=out, type=out_folder, help=f"results folder (default: {out})")
+    p.add_argument(
+        "--output-interval",
+        type=positive_seconds,
+        default=None,
+        metavar="DT",
+        help="write a row of results.csv every DT seconds (a multiple of the step) and the last row; the run keeps "
+        "its step, and metrics.json its numbers",
+    )
+    p.add_argument(
+        "--record",
+        nargs="+",
+        action="extend",
+        default=None,
+        metavar="PATTERN",
+        help="record only the columns matching these patterns over <component>.<variable> (quoted: 'plant.*' "
+        "'controller.e_*'), and those the scenario's metrics and figures need",
+    )
     p.add_argument("--dry-run", action="store_true", help="check every option, the system and the FMUs; run nothing")
+
+
+def recording(args: argparse.Namespace) -> Recording | None:
+    """The recording ``--output-interval`` and ``--record`` ask for (None: neither given)."""
+    interval, patterns = getattr(args, "output_interval", None), getattr(args, "record", None)
+    if interval is None and patterns is None:
+        return None
+    return Recording(interval, tuple(patterns) if patterns is not None else None)
 
 
 def add_model_options(p: argparse.ArgumentParser, stop_help: str) -> None:

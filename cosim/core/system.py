@@ -15,6 +15,10 @@ start value; two matching outputs are an error). A bare name such as
 ``"QuadBiplane"`` means ``QuadBiplane.fmu``, so a component is swapped by
 changing one word.
 
+``"recording": {"output_interval": 0.01, "record": ["plant.*", "controller.e_*"]}`` (both keys optional)
+thins what a run of the system records, as ``--output-interval`` and ``--record`` do (which win over it):
+:mod:`cosim.core.selection`.
+
 A component name is a letter or ``_`` followed by letters, digits or ``_`` (:data:`NAME_RULE`): it names a
 folder the FMU is unpacked into, the FMI 2.0 ``instanceName`` and the SSP 1.0 ``name`` of the component, and
 the results' ``<component>.<variable>`` columns, whose first dot ends the component name. A key the format
@@ -32,9 +36,12 @@ from pathlib import Path
 
 from .errors import SystemDescriptionError
 from .keys import check_keys, named, shown
+from .selection import Recording, check_patterns
 
 #: The keys of a system file that :func:`parse` reads.
-KEYS = ("components", "connections", "parameters")
+KEYS = ("components", "connections", "parameters", "recording")
+#: The keys of a system file's ``"recording"``.
+RECORDING_KEYS = ("output_interval", "record")
 #: The keys that :func:`cosim.loop.systems.load` reads before it hands the rest of a file to :func:`parse`.
 LOOP_KEYS = ("system", "disturbances")
 #: A component name: an ASCII identifier of at most 64 characters, so no dot, path separator, ``..`` or control
@@ -158,6 +165,7 @@ def parse(data: object, name: str = "system", also: Collection[str] = LOOP_KEYS)
     """
     if isinstance(data, dict):
         check_keys(data, (*KEYS, *also), name, SystemDescriptionError)
+        recording_of(data, name)  # a wrong "recording" fails with the rest of the file
     if not isinstance(data, dict) or not isinstance(data.get("components"), dict) or not data["components"]:
         raise SystemDescriptionError(f"{name}: 'components' must be a non-empty object of name -> FMU file")
     components = {check_name(k, name): _fmu_entry(k, v, name) for k, v in data["components"].items()}
@@ -196,6 +204,36 @@ def parse(data: object, name: str = "system", also: Collection[str] = LOOP_KEYS)
             )
         params.setdefault(comp, {})[var] = value
     return System(components, connections, params, name)
+
+
+def recording_of(data: object, where: str) -> Recording | None:
+    """The ``"recording"`` of a system file's JSON (None if it has none); a one-line error naming the key."""
+    if not isinstance(data, dict) or "recording" not in data:
+        return None
+    table = data["recording"]
+    if not isinstance(table, dict):
+        raise SystemDescriptionError(
+            f'{where}: recording: must be an object such as {{"output_interval": 0.01, "record": ["plant.*"]}}, '
+            f"not {shown(table)}"
+        )
+    check_keys(table, RECORDING_KEYS, f"{where}: recording", SystemDescriptionError)
+    interval = table.get("output_interval")
+    iname = f"{where}: recording.output_interval"
+    if interval is not None and (
+        isinstance(interval, bool) or not isinstance(interval, int | float) or not 0 < interval < float("inf")
+    ):
+        raise SystemDescriptionError(f"{iname}: must be a number of seconds > 0, not {shown(interval)}")
+    pname = f"{where}: recording.record"
+    patterns = check_patterns(table["record"], pname) if "record" in table else None
+    dt = float(interval) if interval is not None else None
+    return Recording(dt, patterns, interval_name=iname, patterns_name=pname)
+
+
+def read_recording(path: str | Path) -> Recording | None:
+    """The ``"recording"`` of a JSON system file (None if it has none or ``path`` is a built-in system's name)."""
+    if not Path(path).is_file():
+        return None
+    return recording_of(read_json(path), str(path))
 
 
 def _fmu_entry(component: str, entry: object, where: str) -> str:

@@ -233,6 +233,8 @@ def report(
         d = any_run.diagnostic
         lines += [f"**Diagnostic `{d.name}`, not a vehicle**: {d.summary}. {d.justification}", ""]
     lines.append(f"Communication step {any_run.step} s, stop time {any_run.stop_time} s.")
+    if any_run.recording is not None:
+        lines.append(f"Each law's results.csv: {any_run.recording.describe()} (metrics.json at every step).")
     if provenance is not None and stale_note(provenance):
         lines.append(f"**{stale_note(provenance)}** (provenance.json).")
     if any_run.disturbances.components:
