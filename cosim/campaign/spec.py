@@ -12,7 +12,8 @@ Layout (README, section Campaigns, has a complete example)::
     stop_time = 2.0                         # optional: the scenario's by default
     step = 0.005                            # optional
     nominal = true                          # also run the nominal vehicle once per law (default true)
-    trajectory_points = 200                 # points of the downsampled trajectory kept per run
+    trajectory_points = 200                 # the stored trajectory: a row every horizon / 200 (in whole steps)
+    # trajectory_interval = 0.1             # or a row every 0.1 s (a multiple of the step); one of the two
     disturbances = { wind = "dryden" }      # optional: components of DESIGN 10 (as --wind/--sensors/--motors)
     base = "campaign-va.toml"               # optional: start from this spec (its folder), then apply this file
 
@@ -24,6 +25,12 @@ Layout (README, section Campaigns, has a complete example)::
     scale = "relative"                      # relative (a factor of the nominal) | absolute
     low = 0.5
     high = 1.5
+
+The stored trajectory of a run (one rule, as ``--output-interval``: :mod:`cosim.core.selection`) is its rows at
+t_0, at every multiple of the interval and at its end (a stopped run keeps its final state). The interval is
+``trajectory_interval`` [s], a positive multiple of the step; without it, the horizon over ``trajectory_points``
+rounded to a whole number of steps (at least one), so about ``trajectory_points + 1`` rows. A spec gives one of
+the two; one given in a file replaces the other of its ``base``.
 
 This module checks the spec's structure and numbers; :mod:`.validate` checks the names against the FMUs.
 """
@@ -40,7 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from .distributions import KINDS, SCALES, Distribution
-from .kernel import DISTURBANCE_KEYS, WIND_MODES, Disturbances, TailsitterError
+from .kernel import DISTURBANCE_KEYS, WIND_MODES, Disturbances, TailsitterError, runner, scenarios
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -67,9 +74,12 @@ _CAMPAIGN_KEYS = (
     "step",
     "nominal",
     "trajectory_points",
+    "trajectory_interval",
     "disturbances",
     "base",
 )
+#: The keys of the stored trajectory's interval: a spec gives at most one (module docstring).
+TRAJECTORY_KEYS = ("trajectory_points", "trajectory_interval")
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 
 
@@ -100,6 +110,8 @@ class CampaignSpec:
     step: float | None = None
     nominal: bool = True
     trajectory_points: int = 200
+    #: The stored trajectory's interval [s] (None: from ``trajectory_points``); see the module docstring.
+    trajectory_interval: float | None = None
     sets: dict[str, str] = field(default_factory=dict)
     #: The optional components of the loop, as a system file's ``"disturbances"`` (empty: none).
     disturbances: dict[str, str | bool] = field(default_factory=dict)
@@ -110,6 +122,8 @@ class CampaignSpec:
         """SHA-256 of everything that determines the tasks (a resume must match it)."""
         content = asdict(self)
         content.pop("source")
+        if content["trajectory_interval"] is None:  # a spec without it keeps the digest it always had
+            content.pop("trajectory_interval")
         return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
 
 
@@ -208,6 +222,23 @@ def _disturbances(r: _Reader, value: Any, path: tuple[str | int, ...]) -> dict[s
     return Disturbances(table.get("wind"), table.get("sensors", False), table.get("motors", False)).to_json()
 
 
+def _interval(r: _Reader, value: Any, step: float | None, scenario: str) -> float:
+    """``trajectory_interval``: seconds > 0, a multiple of the step (the spec's, else the scenario's if known)."""
+    path = ("campaign", "trajectory_interval")
+    interval = r.number(value, path)
+    if interval <= 0:
+        raise r.error(path, f"must be > 0, not {interval:g}")
+    try:
+        h = step if step is not None else scenarios.get(scenario).step
+    except TailsitterError:
+        return interval  # an unknown scenario: validate.py names it
+    try:
+        runner.interval_steps(interval, h, key_path(*path))
+    except TailsitterError as exc:
+        raise SpecError(f"{r.source}: {exc}") from None
+    return interval
+
+
 def parse_spec(data: dict[str, Any], source: str = "campaign.toml") -> CampaignSpec:
     """A :class:`CampaignSpec` from parsed TOML; :class:`SpecError` names the first wrong key."""
     r = _Reader(source)
@@ -236,8 +267,12 @@ def parse_spec(data: dict[str, Any], source: str = "campaign.toml") -> CampaignS
         if not isinstance(c["nominal"], bool):
             raise r.error((*p, "nominal"), f"must be true or false, not {c['nominal']!r}")
         spec_kw["nominal"] = c["nominal"]
+    if set(TRAJECTORY_KEYS) <= set(c):
+        raise r.error((*p, "trajectory_interval"), "give trajectory_interval or trajectory_points, not both")
     if "trajectory_points" in c:
         spec_kw["trajectory_points"] = r.integer(c["trajectory_points"], (*p, "trajectory_points"), 2)
+    if "trajectory_interval" in c:
+        spec_kw["trajectory_interval"] = _interval(r, c["trajectory_interval"], spec_kw.get("step"), scenario)
     if "disturbances" in c:
         spec_kw["disturbances"] = _disturbances(r, c["disturbances"], (*p, "disturbances"))
     sets = r.table(data.get("sets", {}), ("sets",))
@@ -285,7 +320,10 @@ def _read_toml(path: Path, chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     merged = _read_toml(base_path, (*chain, path.resolve()))
     for table, values in data.items():
         if isinstance(values, dict) and isinstance(merged.get(table), dict):
-            merged[table] = {**merged[table], **values}
+            under = merged[table]
+            if table == "campaign" and set(TRAJECTORY_KEYS) & set(values):  # one setting: this file's replaces
+                under = {k: v for k, v in under.items() if k not in TRAJECTORY_KEYS}
+            merged[table] = {**under, **values}
         else:
             merged[table] = values
     return merged

@@ -1,7 +1,7 @@
 """One campaign task = one (sample, law) run; :func:`run_task` is the only place a campaign calls the simulator.
 
 A :class:`Task` is a small frozen value (picklable: it travels to a Dask worker); :func:`run_task` returns its
-:class:`TaskResult`, one table row and a downsampled trajectory. The row holds nothing that depends on the
+:class:`TaskResult`, one table row and a thinned trajectory. The row holds nothing that depends on the
 worker but ``wall_time_s`` and ``code_digest``, the digest of the code that computed it (the worker's: the
 client refuses a row whose digest is not its own, :mod:`.guard`).
 """
@@ -31,7 +31,7 @@ from .kernel import (
     scenarios,
 )
 
-#: Signals of the downsampled trajectory kept per run (and the names of their columns).
+#: Signals of the stored trajectory of a run (and the names of their columns).
 TRAJECTORY = {
     "x": "plant.x",
     "z": "plant.z",
@@ -44,6 +44,8 @@ TRAJECTORY = {
     "eMe": "controller.eMe",
     "eMe_bound": "controller.eMe_bound",
 }
+#: What :func:`_position_errors` integrates: kept at every step while the trajectory's rows thin.
+POSITION_COLUMNS = ("plant.x", "plant.z", "reference.x_user", "reference.z_user")
 #: Metrics of :func:`cosim.metrics.compute_metrics` copied into the row.
 ROW_METRICS = (
     "bound_ratio_max",
@@ -69,7 +71,8 @@ class Task:
         sets: Fixed values of the spec, ``(name, text)``, applied before ``values``.
         stop_time, step: Overrides of the scenario's (None: the scenario's).
         engine: ``"inprocess"`` or ``"fmu"``.
-        points: Points of the downsampled trajectory.
+        points: The stored trajectory's interval is the horizon over ``points``, in whole steps (without ``interval``).
+        interval: The stored trajectory's interval [s], a multiple of the step (spec.py states the rule).
         disturbances: The optional components of the loop, ``(name, value)`` of a system file's
             ``"disturbances"`` (empty: none).
     """
@@ -85,6 +88,7 @@ class Task:
     engine: str = "inprocess"
     points: int = 200
     disturbances: tuple[tuple[str, str | bool], ...] = ()
+    interval: float | None = None
 
     @property
     def key(self) -> tuple[int, str]:
@@ -149,18 +153,29 @@ def stop_category(results: Results) -> str:
     return f"{stop.kind}:{stop.component}" if stop.kind in ("refused", "call-failed") and stop.component else stop.kind
 
 
-def downsample(results: Results, stop_time: float, step: float, points: int) -> dict[str, np.ndarray]:
-    """``points + 1`` samples on the grid ``t_k = k stop_time / points`` of the full horizon, up to the run's end.
+def trajectory_recording(task: Task, run: runner.Run) -> runner.Recording:
+    """What a task records: the :data:`TRAJECTORY` columns at t_0, every interval and the run's end; the row's
+    metrics and position errors at every step (the spec's rule, :mod:`.spec`).
 
-    The grid is the same for every run of a campaign (a stopped run has fewer points), so envelopes are taken
-    point by point. Missing columns (a controller without e^T M e) are NaN.
+    The interval is ``task.interval``, else the horizon over ``task.points`` rounded to whole steps: the same
+    grid for every run of a campaign (a stopped run has fewer rows, and its last one where it stopped), so
+    envelopes are taken point by point.
     """
-    n = TimeGrid(0.0, stop_time, step).n
-    idx = np.unique(np.round(np.linspace(0, n, points + 1)).astype(int))
-    idx = idx[idx < len(results.time)]
-    out = {"time": np.asarray(results.time, dtype=float)[idx]}
+    if task.interval is not None:
+        interval, name = task.interval, "campaign.trajectory_interval"
+    else:
+        n = TimeGrid(0.0, run.stop_time, run.step).n
+        interval, name = max(1, round(n / task.points)) * run.step, "campaign.trajectory_points"
+    return runner.Recording(interval, (), tuple(TRAJECTORY.values()), POSITION_COLUMNS, name, "campaign")
+
+
+def trajectory(results: Results) -> dict[str, np.ndarray]:
+    """The stored trajectory: the rows the run kept (:func:`trajectory_recording`); a missing column (a
+    controller without e^T M e) is NaN."""
+    out = {"time": np.asarray(results.time, dtype=float)}
+    n = out["time"].size
     for name, column in TRAJECTORY.items():
-        out[name] = np.asarray(results[column], dtype=float)[idx] if column in results else np.full(idx.size, np.nan)
+        out[name] = np.asarray(results[column], dtype=float) if column in results else np.full(n, np.nan)
     return out
 
 
@@ -168,8 +183,10 @@ def _position_errors(results: Results) -> tuple[float | None, float | None]:
     """L2 and L-infinity of the position error against the user's reference, (x - x_user, z - z_user).
 
     Unlike the paper's e = x_p - x_ref (a reference model only the MRAC laws have), this one is defined for
-    every controller, so the laws and PDController compare on it.
+    every controller, so the laws and PDController compare on it. Integrated at every step, whatever the
+    trajectory keeps.
     """
+    results = results.at_every_step()
     try:
         ex = results["plant.x"] - results["reference.x_user"]
         ez = results["plant.z"] - results["reference.z_user"]
@@ -210,6 +227,7 @@ def run_task(task: Task, fmus: dict[str, bytes] | None = None) -> TaskResult:
     if task.engine == "fmu" and not fmus:
         raise TailsitterError("engine 'fmu' needs the FMUs' bytes (run_task(task, fmus))")
     fmu_dir = fmu_cache(fmus) if task.engine == "fmu" and fmus else Path(".")
+    run.recording = trajectory_recording(task, run)
     try:
         results = runner.simulate(run, fmu_dir, engine=task.engine)
     except FmuError as exc:
@@ -224,4 +242,4 @@ def run_task(task: Task, fmus: dict[str, bytes] | None = None) -> TaskResult:
     row["stop_reason"] = results.stop_reason
     row["L2_position"], row["Linf_position"] = _position_errors(results)
     row["wall_time_s"] = time.perf_counter() - wall0
-    return TaskResult(row, downsample(results, run.stop_time, run.step, task.points))
+    return TaskResult(row, trajectory(results))
