@@ -88,7 +88,7 @@ def spectra() -> None:
     for name, kw, ls in (
         ("reproduction (5 rad/s, zeta 0.4)", {}, "-"),
         ("K_g(t0) = 1e-4 K_e", {"K_g_scale": 1e-4}, ":"),
-        ("inner 6 rad/s, zeta 0.6", {"K_P_inner": 36.0, "K_D_inner": 7.2}, (0, (1, 3))),
+        ("inner 6 rad/s, zeta 0.6", {"K_P_inner": 36.0, "K_D_inner": 7.2}, "-."),
         ("payload: inner 6 rad/s, zeta 0.4", {"K_P_inner": 36.0, "K_D_inner": 4.8}, "--"),
     ):
         for inertia, col in ((0.8, "tab:green"), (1.0, "tab:blue"), (1.2, "tab:red")):

@@ -1,12 +1,12 @@
 """One Sec. V.A flight in this process, without the kernel: reference (65) C1 -> controller -> (62)-(64) -> plant.
 
 The loop the kernel runs (Gauss-Seidel, DESIGN.md 1) written out, so that a study can record what the kernel
-does not (the adaptive gains, x_ref and e_tr at chosen times) and swap the controller class (the payload
-extension, :mod:`payload_controller`). At each t_k = k h: the reference and the plant's state at t_k, the
-controller's outputs, the allocation, then the plant and the controller advance over [t_k, t_k + h].
-``check_against_kernel`` compares it with ``cosim.runner`` on the in-process engine (same numbers to the bit).
+does not (the adaptive gains, x_ref and e_tr at chosen times) and swap the controller class. At each t_k = k h:
+the reference and the plant's state at t_k, the controller's outputs, the allocation, then the plant and the
+controller advance over [t_k, t_k + h]. ``check_against_kernel`` compares it with ``cosim.runner`` on the
+in-process engine (they agree to 1e-15: theta, x, z, e^T M e over 3 s).
 
-A 50 s flight at 1 ms takes 20-40 s here. Run ``python research/payload/flight.py`` for the check (~10 s).
+A 50 s flight at 1 ms takes 15-40 s here. Run ``python research/payload/flight.py`` for the check (~10 s).
 """
 
 from __future__ import annotations
@@ -30,8 +30,7 @@ HERE = Path(__file__).parent
 THETA_MAX = math.radians(35.0)
 #: Columns recorded every ``every`` steps.
 COLUMNS = (
-    "t x z vx vz theta q theta_cmd theta_ref x_ref z_ref F_X F_Z M_y T_u T_l case eMe h_e branch "
-    "x_user z_user K_norm m_hat"
+    "t x z vx vz theta q theta_cmd theta_ref x_ref z_ref F_X F_Z M_y T_u T_l case eMe h_e branch x_user z_user K_norm"
 ).split()
 
 
@@ -50,17 +49,6 @@ class Flight:
     t_end: float = 0.0
     completed: bool = False
     reason: str = ""
-
-    def metrics(self) -> dict[str, float]:
-        """bound ratio max, L2 / L-inf of e (as cosim.paper.metrics: sqrt(h sum |e|^2), max |e|), peak thrust."""
-        c = self.columns
-        return {
-            "t_end": self.t_end,
-            "completed": float(self.completed),
-            "ratio_max": float(np.nanmax(c["eMe"] / c["level"][0])) if "level" in c else math.nan,
-            "pitch_err_max": float(np.nanmax(np.abs(c["theta_cmd"] - c["theta"]))),
-            "peak_thrust": float(np.nanmax(c["T_u"] + c["T_l"])),
-        }
 
 
 def fly(
@@ -134,7 +122,6 @@ def fly(
                 r.x,
                 r.z,
                 out["K_norm"],
-                out.get("m_hat", math.nan),
             )
             rec["t"].append(t)
             for name, v in zip(COLUMNS[1:], row, strict=True):

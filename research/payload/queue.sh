@@ -76,3 +76,6 @@ $R payh5_m1.2_I0.8 --mass 1.2 --inertia 0.8 --step 0.005 K_P_inner=36 K_D_inner=
 $R payh5_m1.0_I1.0 --step 0.005 K_P_inner=36 K_D_inner=4.8
 $R payfull_m0.8_I1.2 --mass 0.8 --inertia 1.2 --full-thrust K_P_inner=36 K_D_inner=4.8
 $R paydz_m0.8_I1.2 --mass 0.8 --inertia 1.2 eps_X=1e-09 eps_Z=1e-09 K_P_inner=36 K_D_inner=4.8
+$R paywo_khat0 K_hat0_scale=0 K_P_inner=36 K_D_inner=4.8
+$R paywo_kg0 K_g0_scale=0.5 K_P_inner=36 K_D_inner=4.8
+$R paywo_q Q[1]=1 Q_transient[1]=1 Q[2]=1 Q_transient[2]=1 Q[3]=1 Q_transient[3]=1 Q[4]=1 Q_transient[4]=1 Q[5]=1 Q_transient[5]=1 Q[6]=1 Q_transient[6]=1 K_P_inner=36 K_D_inner=4.8

@@ -1,13 +1,12 @@
 """Flights of the payload study, one per call, kept in research/payload/out/ and summarized in runs.jsonl.
 
-python research/payload/runs.py LABEL [--mass F] [--inertia F] [--step H] [--stop T] [--payload]
-                                 [--full-thrust] [NAME=VALUE ...]
+python research/payload/runs.py LABEL [--mass F] [--inertia F] [--step H] [--stop T] [--full-thrust] [NAME=VAL ...]
 
 F: the plant's true m (I_y) as a factor of the controller's 2 kg (0.08 kg.m2); NAME=VALUE: controller
-parameters on top of the reproduction preset (with ``--payload``: on top of the payload preset,
-:mod:`payload_controller`). Writes out/LABEL.npz (columns every 10 ms), out/LABEL.json (controller snapshots
-every 0.5 s from 20 s to 40 s, for the frozen-gain linearization) and one JSON line in runs.jsonl. A 50 s
-flight at 1 ms: 20-40 s here.
+parameters on top of the reproduction preset (the payload extension: K_P_inner=36 K_D_inner=4.8);
+--full-thrust: cases 4/5 of (63)/(64) read 'full'. Writes out/LABEL.npz (columns every 10 ms), out/LABEL.json
+(controller snapshots every 0.5 s from 20 s to 40 s, for the frozen-gain linearization) and one JSON line in
+runs.jsonl. A 50 s flight at 1 ms: 15-40 s here.
 """
 
 from __future__ import annotations
@@ -31,20 +30,12 @@ def run(
     inertia: float = 1.0,
     h: float = 1e-3,
     stop: float = 50.0,
-    payload: bool = False,
     full_thrust: bool = False,
     sets: dict[str, float | str] | None = None,
     save: bool = True,
 ) -> dict:
     """One flight; returns its summary row (also appended to runs.jsonl when ``save``)."""
-    if payload:
-        from payload_controller import PayloadController, payload_values
-
-        values, cls = payload_values(), PayloadController
-    else:
-        from fmus.controller.state_tracking import StateTrackingController
-
-        values, cls = preset_values(), StateTrackingController
+    values = preset_values()
     values.update(sets or {})
     t0 = time.time()
     f = fly(
@@ -53,7 +44,6 @@ def run(
         stop=stop,
         h=h,
         snapshot_times=SNAPSHOTS,
-        controller_class=cls,
         large_error_thrust=FULL if full_thrust else MOMENT_ONLY,
     )
     row = {
@@ -61,7 +51,6 @@ def run(
         "mass": mass,
         "inertia": inertia,
         "step": h,
-        "payload": payload,
         "full_thrust": full_thrust,
         "sets": sets or {},
         **summary(f),
@@ -90,12 +79,11 @@ def main() -> None:
     ap.add_argument("--inertia", type=float, default=1.0)
     ap.add_argument("--step", type=float, default=1e-3)
     ap.add_argument("--stop", type=float, default=50.0)
-    ap.add_argument("--payload", action="store_true")
     ap.add_argument("--full-thrust", action="store_true")
     ap.add_argument("sets", nargs="*")
     a = ap.parse_intermixed_args()
     sets = {k: _value(v) for k, v in (s.split("=", 1) for s in a.sets)}
-    print(json.dumps(run(a.label, a.mass, a.inertia, a.step, a.stop, a.payload, a.full_thrust, sets)), flush=True)
+    print(json.dumps(run(a.label, a.mass, a.inertia, a.step, a.stop, a.full_thrust, sets)), flush=True)
 
 
 if __name__ == "__main__":
