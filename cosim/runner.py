@@ -17,7 +17,7 @@ from .core.selection import Recording, interval_steps
 from .core.stops import StopRules
 from .core.system import System, fmu_filename, fmu_path, read_recording
 from .loop.disturbances import Disturbances
-from .loop.systems import NO_DISTURBANCES, closed_loop, load, with_disturbances
+from .loop.systems import BUILTIN, NO_DISTURBANCES, closed_loop, load, with_disturbances
 from .paper import metrics as _m
 from .paper.columns import FIGURE_COLUMNS, METRIC_COLUMNS
 from .paper.scenario import title_note
@@ -124,7 +124,7 @@ def prepare(
     if disturbances.components:
         run.label += f" + {disturbances.label()}"
     run.system = run.system.with_parameters(sets)
-    in_file = read_recording(system) if system else None
+    in_file = read_recording(system) if system and system not in BUILTIN else None  # as load() reads it
     run.recording = recording.over(in_file) if recording is not None else in_file
     if run.recording is not None and run.recording.interval is not None:  # before any FMU is built
         interval_steps(run.recording.interval, run.step, run.recording.interval_name)

@@ -166,7 +166,12 @@ def test_bad_recording_options_are_one_line_naming_the_option(
     assert not (tmp_path / "x" / "results.csv").exists()
 
 
-def test_a_system_files_recording_is_read_checked_and_yields_to_the_options(tmp_path: Path) -> None:
+def test_a_system_files_recording_is_read_checked_and_yields_to_the_options(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "open-loop").write_text("not a system file")  # a built-in's name is the built-in, as load() reads it
+    assert runner.prepare(system="open-loop", step=0.01, recording=Recording(0.02)).recording == Recording(0.02)
     path = tmp_path / "loop.json"
     recording = {"output_interval": 0.02, "record": ["plant.x"]}
     path.write_text(json.dumps({"system": "closed-loop", "recording": recording}))
