@@ -152,29 +152,25 @@ def test_refusals(call, message: str) -> None:  # noqa: ANN001 - a lambda
         call()
 
 
-def test_extended_preset_is_the_payload_extension() -> None:
-    """research/payload/wiring.patch: the state-tracking scenario's ``extended`` preset (skipped until applied)."""
-    if not STATE_TRACKING.extensions:
-        pytest.skip("research/payload/wiring.patch is not applied: the state-tracking scenario has no extended preset")
-    values = STATE_TRACKING.parameters("extended", "mrac-pp")
+def test_payload_preset_is_the_payload_extension() -> None:
+    """The state-tracking scenario's ``payload`` preset: the reproduction plus the inner reference model at 6 rad/s."""
+    values = STATE_TRACKING.parameters("payload", "mrac-pp")
     repro = STATE_TRACKING.parameters("reproduction", "mrac-pp")
     assert values == {**repro, "controller.K_P_inner": 36.0, "controller.K_D_inner": 4.8}
-    reverted = STATE_TRACKING.parameters("extended", "mrac-pp", ("inner-reference-6",))
+    reverted = STATE_TRACKING.parameters("payload", "mrac-pp", ("inner-reference-6",))
     assert reverted == {**repro, "controller.K_P_inner": 25.0, "controller.K_D_inner": 4.0}
     # its inner reference model is the one tested above: 6 rad/s, damping ratio 0.4, inside LMI (22)
     assert inner_reference_gains(6.0, 0.4) == pytest.approx((36.0, 4.8))
     assert lmi_inner_damping_range(36.0, M_PAPER[:2, :2])[0] < 4.8
 
 
-def test_extended_preset_runs_a_light_vehicle(tmp_path) -> None:  # noqa: ANN001 - pytest's fixture
-    if not STATE_TRACKING.extensions:
-        pytest.skip("research/payload/wiring.patch is not applied: the state-tracking scenario has no extended preset")
+def test_payload_preset_runs_a_light_vehicle(tmp_path) -> None:  # noqa: ANN001 - pytest's fixture
     from cosim import runner
 
     run = runner.prepare(
-        scenario="state-tracking", law="mrac-pp", preset="extended", stop_time=0.2, step=0.001, sets={"plant.m": "1.6"}
+        scenario="state-tracking", law="mrac-pp", preset="payload", stop_time=0.2, step=0.001, sets={"plant.m": "1.6"}
     )
-    assert "(extended)" in run.label
+    assert "(payload)" in run.label
     res = runner.simulate(run, tmp_path, engine="inprocess")
     assert res.completed
     assert float(res.columns["controller.eMe"][-1]) < 1e-2 * (10.0**2 + 0.017**2)

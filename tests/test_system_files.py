@@ -17,7 +17,7 @@ from cosim.loop.disturbances import Disturbances
 from cosim.loop.systems import BUILTIN, closed_loop, load
 
 PLANT = {"plant": "QuadBiplane"}
-KNOWN = "known: components, connections, parameters, system, disturbances"
+KNOWN = "known: components, connections, parameters, recording, system, disturbances"
 
 
 def _load(tmp_path: Path, content: object) -> object:
@@ -133,7 +133,7 @@ def test_core_parse_refuses_an_unknown_key_and_leaves_the_loop_keys_to_its_calle
         parse({"components": PLANT, "paramters": {}}, "s", also=())
     assert (
         str(info.value)
-        == "s: paramters: unknown key (did you mean 'parameters'? known: components, connections, parameters)"
+        == "s: paramters: unknown key (did you mean 'parameters'? known: components, connections, parameters, recording)"
     )
     assert parse({"components": PLANT, "disturbances": {}}).components == {"plant": "QuadBiplane.fmu"}
 

@@ -227,7 +227,7 @@ def report(
     if cut:
         each = "; ".join(f"{law} {why}" for law, why in cut.items())
         lines += [f"**Incomplete comparison**: {each}. A claim on these runs is undecided unless they show it.", ""]
-    if any_run.preset == "extended" and scenario.extension_note:
+    if any_run.preset == scenario.extension_name and scenario.extensions and scenario.extension_note:
         lines += [scenario.extension_note, ""]
     if any_run.diagnostic is not None:
         d = any_run.diagnostic

@@ -16,14 +16,18 @@ from dataclasses import dataclass, field
 from ..core.errors import TailsitterError
 
 Value = float | str | int | bool
-PRESETS = ("literal", "reproduction", "extended")
+PRESETS = ("literal", "reproduction", "extended", "payload")
+#: The presets that are this project's extensions of the paper (a scenario has at most one, by its name).
+EXTENSION_PRESETS = ("extended", "payload")
 #: What the figures of an ``extended`` run say in their titles.
 EXTENDED_TITLE_NOTE = "preset extended (this project's extension, not a reproduction)"
 
 
 def title_note(preset: str | None) -> str:
-    """The note figure titles carry for a preset: only the ``extended`` preset is marked."""
-    return EXTENDED_TITLE_NOTE if preset == "extended" else ""
+    """The note figure titles carry for a preset: only the extension presets are marked."""
+    if preset in EXTENSION_PRESETS:
+        return f"preset {preset} (this project's extension, not a reproduction)"
+    return ""
 
 
 @dataclass(frozen=True)
@@ -82,13 +86,20 @@ class Scenario:
     limits: dict[str, float] = field(default_factory=dict)
     #: Deviations of the ``extended`` preset (this project's extension of the paper, not a reproduction).
     extensions: tuple[Deviation, ...] = field(default=())
-    #: What the ``extended`` preset is, for every output that shows it.
+    #: What the extension preset is, for every output that shows it.
     extension_note: str = ""
+    #: The name of the scenario's extension preset (one of :data:`EXTENSION_PRESETS`).
+    extension_name: str = "extended"
 
     def _pool(self, preset: str) -> tuple[Deviation, ...]:
-        if preset == "extended" and not self.extensions:
-            raise TailsitterError(f"scenario {self.name} has no extended preset (its presets: literal, reproduction)")
-        return self.extensions if preset == "extended" else self.deviations
+        if preset in EXTENSION_PRESETS:
+            if not self.extensions or preset != self.extension_name:
+                own = f", {self.extension_name}" if self.extensions else ""
+                raise TailsitterError(
+                    f"scenario {self.name} has no {preset} preset (its presets: literal, reproduction{own})"
+                )
+            return self.extensions
+        return self.deviations
 
     #: The step ``compare`` uses by default, chosen from the step-convergence table (docs/step-convergence.md,
     #: scripts/step_convergence.py: which metrics agree there with a 10x smaller step within 1 %). None: ``step``.
@@ -125,7 +136,7 @@ class Scenario:
         raise TailsitterError(f"scenario {self.name} has no {what} {name!r} (its {what}s: {known})")
 
     def active_deviations(self, preset: str, without: tuple[str, ...] = ()) -> tuple[Deviation, ...]:
-        """The deviations a preset applies (all of its list for ``reproduction``, ``extended``, minus ``without``)."""
+        """The deviations a preset applies (all of its list for ``reproduction`` or an extension, minus ``without``)."""
         if preset not in PRESETS:
             raise TailsitterError(f"preset {preset!r} is not one of {', '.join(PRESETS)}")
         for name in without:

@@ -6,7 +6,8 @@ plant) with the paper's parameters, which are the FMUs' defaults. Its
 section 5 at its literal value). Its ``reproduction`` preset applies a list of
 named :class:`Deviation`; each one says what it changes, why, and holds the
 parameter values of both readings, so that any one of them can be reverted
-alone (``--without NAME``) to show what it is needed for.
+alone (``--without NAME``) to show what it is needed for. Its ``payload`` preset is this project's extension
+for a vehicle whose mass and inertia are not known (issue #25, docs/payload.md), not the paper.
 """
 
 from __future__ import annotations
@@ -67,6 +68,33 @@ STATE_TRACKING_DEVIATIONS = (
     ),
 )
 
+#: This project's extension for a payload (issue #25, docs/payload.md): the reproduction preset plus a faster inner
+#: reference model, under which MRAC-PP keeps its bound for true m in [0.8, 1.2] x 2 kg and I_y in [0.8, 1.2] x 0.08.
+PAYLOAD_EXTENSIONS = (
+    *STATE_TRACKING_DEVIATIONS,
+    Deviation(
+        name="inner-reference-6",
+        summary="A_ref,inner at 6 rad/s instead of 5 (K_P,inner = 36, K_D,inner = 4.8: its damping ratio 0.4 kept)",
+        justification=(
+            "The outer loop acts by pitching, so its gain reaches the vehicle as m / m_true: a lighter vehicle "
+            "moves the outer loop up towards the 5 rad/s pitch loop and the pitch-position mode loses its damping "
+            "(hover, nominal gains: 0.141 at the nominal vehicle, 0.028 at 0.8 m, -0.042 at 0.8 m with 1.2 I_y; "
+            "fmus/controller/payload.py). 6 rad/s moves the loops apart; LMI (22) with the Appendix's M holds for "
+            "K_D,inner >= 4.52 at K_P,inner = 36 (7 rad/s would need a damping ratio above 1). Reverted alone, the "
+            "0.8 m vehicle leaves its bound at 26.5 s (1.2 I_y) and 29.9 s (0.8 I_y), 1 ms."
+        ),
+        literal={"controller.K_P_inner": 25.0, "controller.K_D_inner": 4.0},
+        value={"controller.K_P_inner": 36.0, "controller.K_D_inner": 4.8},
+    ),
+)
+
+PAYLOAD_NOTE = (
+    "**This project's extension of the paper, not a reproduction**: the reproduction preset with the inner "
+    "reference model A_ref,inner at 6 rad/s (damping ratio 0.4 as the Appendix's), for a vehicle whose true mass "
+    "and inertia differ from the controller's m = 2 kg, I_y = 0.08 kg.m2. docs/payload.md has the mechanism, the "
+    "corners of m, I_y in [0.8, 1.2] and the variants."
+)
+
 STATE_TRACKING = Scenario(
     name="state-tracking",
     section="V.A",
@@ -76,4 +104,7 @@ STATE_TRACKING = Scenario(
     laws=("mrac", "mrac-pp"),
     base={},
     deviations=STATE_TRACKING_DEVIATIONS,
+    extensions=PAYLOAD_EXTENSIONS,
+    extension_note=PAYLOAD_NOTE,
+    extension_name="payload",
 )
