@@ -4,14 +4,22 @@ Three engines run the archive of :mod:`cosim.interop.ssp` unchanged:
 
 - ``fmpy``: ``fmpy.ssp.simulate_ssp`` (fixed-step Jacobi). It reads no parameter binding of the
   SSD, so the component ``.ssv`` files are passed as its ``parameter_set`` argument (names prefixed
-  with the component). Its ``set_value`` knows no String variable (fmpy 0.3.32 raises "Unsupported
-  type: String"); String parameters are set through ``fmi2SetString`` for the duration of the call.
+  with the component), an Enumeration by its item's value (the ``.ssv`` names the item; fmpy sets the
+  Integer it travels as). Its ``set_value`` knows no String variable (fmpy 0.3.32 raises "Unsupported
+  type: String"); the one String parameter of the project's FMUs, the Reference's ``trajectory_file``
+  (every choice is an Enumeration), is set through ``fmi2SetString`` for the duration of the call.
 - ``libcosim``: ``libcosimpy.CosimExecution.from_ssp_file`` with the step in integer nanoseconds.
   libcosim only warns when it cannot apply a parameter, so every parameter is read back and
   checked after the run.
 - ``ecos``: ``ecospy.EcosSimulation`` with the parameter set applied by name at ``init``; also
   read back and checked. ecos does not report a step an FMU refused (fmi2Error or fmi2Discard from
   fmi2DoStep is ignored: measured), so its run stops only at a non-finite output.
+
+Neither libcosim nor ecos knows an Enumeration variable (FMI 2.0 section 2.2.3: libcosim lists none of an
+FMU's, ecos finds "no int property" of that name) nor reads an ``ssv:Enumeration`` (libcosim aborts the
+process in its SSP parser, "ssp_parser.cpp:69: Internal error"; ecos refuses "Unknown XML node in
+ssv:Parameter"). So they run an archive only where each Enumeration parameter is its FMU's start item
+(nothing to set): a copy whose ``.ssv`` leave those out; another item is an EngineError naming it.
 
 Each engine records outputs at the communication points t_1 .. t_n (not at t_0: fmpy.ssp does not
 record it, libcosim initializes inside its first step). Each couples the FMUs by Jacobi and
@@ -23,6 +31,7 @@ from __future__ import annotations
 
 import io
 import math
+import tempfile
 import zipfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -66,6 +75,12 @@ class SspInfo:
     units: dict[str, str]
     descriptions: dict[str, str]
     parameters: dict[str, dict[str, tuple[str, str]]] = field(default_factory=dict)
+    #: Component -> Enumeration variable -> item name -> value, from the FMU's model description.
+    items: dict[str, dict[str, dict[str, int]]] = field(default_factory=dict)
+    #: Component -> Enumeration variable -> the value of its start item.
+    starts: dict[str, dict[str, int]] = field(default_factory=dict)
+    #: Archive member of each ``.ssv`` -> the component it is bound to.
+    bindings: dict[str, str] = field(default_factory=dict)
     parameter_set: str | None = None
     start_time: float = 0.0
     stop_time: float | None = None
@@ -85,6 +100,9 @@ def read_ssp(path: Path | str) -> SspInfo:
         for comp in root.findall("ssd:System/ssd:Elements/ssd:Component", ns):
             name = comp.get("name", "")
             md = read_model_description(io.BytesIO(zf.read(comp.get("source", ""))))
+            enums = [v for v in md.modelVariables if v.type == "Enumeration" and v.declaredType is not None]
+            info.items[name] = {v.name: {i.name: int(i.value) for i in v.declaredType.items} for v in enums}
+            info.starts[name] = {v.name: int(v.start) for v in enums if v.start is not None}
             outs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
             info.components[name] = [v.name for v in outs]
             for v in outs:
@@ -92,6 +110,7 @@ def read_ssp(path: Path | str) -> SspInfo:
                 info.units[f"{name}.{v.name}"] = unit
                 info.descriptions[f"{name}.{v.name}"] = v.description or ""
             for binding in comp.findall("ssd:ParameterBindings/ssd:ParameterBinding", ns):
+                info.bindings[binding.get("source", "")] = name
                 pset = ET.fromstring(zf.read(binding.get("source", "")))
                 if info.parameter_set not in (None, pset.get("name")):
                     raise EngineError(f"{path}: parameter sets of different names; ecos applies one name")
@@ -109,11 +128,16 @@ def read_ssp(path: Path | str) -> SspInfo:
     return info
 
 
-def _typed(kind: str, text: str) -> Value:
+def _typed(kind: str, text: str, items: dict[str, int] | None = None) -> Value:
+    """A ``.ssv`` value as its FMI value; an Enumeration's item name as the item's value (``items``)."""
     if kind == "Real":
         return float(text)
     if kind == "Integer":
         return int(text)
+    if kind == "Enumeration":
+        if items and text in items:
+            return items[text]
+        raise EngineError(f"{text!r} is not an item of its Enumeration ({', '.join(items or {})})")
     if kind == "Boolean":
         return text.strip().lower() in ("1", "true")
     return text
@@ -166,7 +190,8 @@ def _steps(info: SspInfo, stop_time: float | None, step: float | None) -> tuple[
 
 @contextmanager
 def _fmpy_strings() -> Iterator[None]:
-    """Let fmpy.ssp set String variables (its set_value raises for them in fmpy 0.3.32)."""
+    """Let fmpy.ssp set String variables (its set_value raises for them in fmpy 0.3.32): the Reference's
+    ``trajectory_file``, the one String parameter of the project's FMUs."""
     from fmpy.ssp import simulation
 
     original = simulation.set_value
@@ -196,7 +221,8 @@ def run_fmpy(path: Path | str, stop_time: float | None = None, step: float | Non
     for comp, values in info.parameters.items():
         for name, (kind, text) in values.items():
             p = Parameter(name=f"{comp}.{name}")
-            p.type, p.value = kind, text
+            value = _typed(kind, text, info.items[comp].get(name)) if kind == "Enumeration" else text
+            p.type, p.value = kind, str(value)  # fmpy.ssp sets an Enumeration by int(value)
             pset.parameters.append(p)
     rec = _Recorder(info, info.start_time, h, n)
     try:
@@ -212,6 +238,40 @@ def run_fmpy(path: Path | str, stop_time: float | None = None, step: float | Non
     return rec.results("fmpy")
 
 
+@contextmanager
+def _without_enumerations(path: Path | str, info: SspInfo, engine: str) -> Iterator[Path]:
+    """The archive, or a copy whose ``.ssv`` leave out the Enumeration parameters, each its FMU's start item
+    (for libcosim and ecos, module docstring), kept for the duration of the run; another item is refused."""
+    enums = {
+        (c, n) for c, values in info.parameters.items() for n, (kind, _) in values.items() if kind == "Enumeration"
+    }
+    for comp, name in sorted(enums):
+        text = info.parameters[comp][name][1]
+        start = info.starts[comp].get(name)
+        if _typed("Enumeration", text, info.items[comp].get(name)) != start:
+            starts = [item for item, value in info.items[comp].get(name, {}).items() if value == start]
+            raise EngineError(
+                f"{engine} cannot set {comp}.{name} = {text!r}: it knows no Enumeration variable (FMI 2.0 section "
+                f"2.2.3), so it runs only the FMU's start item {', '.join(starts) or start}"
+            )
+    if not enums:
+        yield Path(path)
+        return
+    with tempfile.TemporaryDirectory(prefix="tailsitter_ssp_") as tmp:
+        copy = Path(tmp) / Path(path).name
+        with zipfile.ZipFile(path) as src, zipfile.ZipFile(copy, "w", zipfile.ZIP_DEFLATED) as dst:
+            for member in src.infolist():
+                data = src.read(member)
+                if member.filename in info.bindings:
+                    root = ET.fromstring(data)
+                    for params in root.iter(f"{{{SSV}}}Parameters"):
+                        for p in [p for p in params if next(iter(p)).tag == f"{{{SSV}}}Enumeration"]:
+                            params.remove(p)
+                    data = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+                dst.writestr(member, data)
+        yield copy
+
+
 def run_libcosim(path: Path | str, stop_time: float | None = None, step: float | None = None) -> Results:
     """Run the archive in libcosim (libcosimpy), with the step as integer nanoseconds."""
     from libcosimpy.CosimExecution import CosimExecution
@@ -221,34 +281,37 @@ def run_libcosim(path: Path | str, stop_time: float | None = None, step: float |
     info = read_ssp(path)
     stop, h, n = _steps(info, stop_time, step)
     log_output_level(CosimLogLevel.ERROR)
-    try:
-        execution = CosimExecution.from_ssp_file(str(Path(path).resolve()), step_size=int(round(h * 1e9)))
-    except AssertionError as exc:
-        raise EngineError(f"libcosim cannot load {path}: {exc}") from None
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    index = {s.name.decode(): s.index for s in execution.slave_infos()}
-    refs = {c: {v.name.decode(): v.reference for v in execution.slave_variables(index[c])} for c in info.components}
-    out_refs = {c: [refs[c][o] for o in outs] for c, outs in info.components.items()}
-    rec = _Recorder(info, info.start_time, h, n)
-    for _ in range(n):
-        if not execution.step():
-            rec.reason = f"a step failed at t = {info.start_time + len(rec.rows) * h:.6g} s (see libcosim's log)"
-            break
-        row = [v for c in info.components for v in observer.last_real_values(index[c], out_refs[c])]
-        if not rec.add(row):
-            break
-    readers = {
-        "Real": lambda i, r: observer.last_real_values(i, [r])[0],
-        "Integer": lambda i, r: observer.last_integer_values(i, [r])[0],
-        "Boolean": lambda i, r: observer.last_boolean_values(i, [r])[0],
-        "String": lambda i, r: observer.last_string_values(i, [r])[0].decode(),
-    }
-    for comp, values in info.parameters.items():
-        for name, (kind, text) in values.items():
-            actual = readers[kind](index[comp], refs[comp][name])
-            if not _same(kind, text, actual):
-                raise EngineError(f"libcosim did not apply {comp}.{name} = {text} (it has {actual!r})")
+    with _without_enumerations(path, info, "libcosim") as archive:
+        try:
+            execution = CosimExecution.from_ssp_file(str(archive.resolve()), step_size=int(round(h * 1e9)))
+        except AssertionError as exc:
+            raise EngineError(f"libcosim cannot load {path}: {exc}") from None
+        observer = CosimObserver.create_last_value()
+        execution.add_observer(observer)
+        index = {s.name.decode(): s.index for s in execution.slave_infos()}
+        refs = {c: {v.name.decode(): v.reference for v in execution.slave_variables(index[c])} for c in info.components}
+        out_refs = {c: [refs[c][o] for o in outs] for c, outs in info.components.items()}
+        rec = _Recorder(info, info.start_time, h, n)
+        for _ in range(n):
+            if not execution.step():
+                rec.reason = f"a step failed at t = {info.start_time + len(rec.rows) * h:.6g} s (see libcosim's log)"
+                break
+            row = [v for c in info.components for v in observer.last_real_values(index[c], out_refs[c])]
+            if not rec.add(row):
+                break
+        readers = {
+            "Real": lambda i, r: observer.last_real_values(i, [r])[0],
+            "Integer": lambda i, r: observer.last_integer_values(i, [r])[0],
+            "Boolean": lambda i, r: observer.last_boolean_values(i, [r])[0],
+            "String": lambda i, r: observer.last_string_values(i, [r])[0].decode(),
+        }
+        for comp, values in info.parameters.items():
+            for name, (kind, text) in values.items():
+                if kind == "Enumeration":
+                    continue  # its start item (checked): libcosim cannot read it back
+                actual = readers[kind](index[comp], refs[comp][name])
+                if not _same(kind, text, actual):
+                    raise EngineError(f"libcosim did not apply {comp}.{name} = {text} (it has {actual!r})")
     return rec.results("libcosim")
 
 
@@ -261,27 +324,35 @@ def run_ecos(path: Path | str, stop_time: float | None = None, step: float | Non
     stop, h, n = _steps(info, stop_time, step)
     EcosLib.set_log_level("warn")
     rec = _Recorder(info, info.start_time, h, n)
-    try:
-        sim = EcosSimulation(step_size=h, ssp_path=str(Path(path).resolve()))
-    except Exception as exc:  # noqa: BLE001 - ecospy raises Exception with ecos's message
-        raise EngineError(f"ecos cannot load {path}: {exc}") from None
-    try:
-        if not sim.init(info.start_time, info.parameter_set):
-            raise EngineError("ecos failed to initialize the simulation")
-        getters = {"Real": sim.get_real, "Integer": sim.get_integer, "Boolean": sim.get_bool, "String": sim.get_string}
-        for comp, values in info.parameters.items():
-            for name, (kind, text) in values.items():
-                actual = getters[kind](f"{comp}::{name}")
-                if not _same(kind, text, actual):
-                    raise EngineError(f"ecos did not apply {comp}.{name} = {text} (it has {actual!r})")
-        ids = [f"{c}::{o}" for c, outs in info.components.items() for o in outs]
-        for _ in range(n):
-            sim.step()
-            if not rec.add([sim.get_real(i) for i in ids]):
-                break
-        sim.terminate()
-    finally:
-        sim.free()
+    with _without_enumerations(path, info, "ecos") as archive:
+        try:
+            sim = EcosSimulation(step_size=h, ssp_path=str(archive.resolve()))
+        except Exception as exc:  # noqa: BLE001 - ecospy raises Exception with ecos's message
+            raise EngineError(f"ecos cannot load {path}: {exc}") from None
+        try:
+            if not sim.init(info.start_time, info.parameter_set):
+                raise EngineError("ecos failed to initialize the simulation")
+            getters = {
+                "Real": sim.get_real,
+                "Integer": sim.get_integer,
+                "Boolean": sim.get_bool,
+                "String": sim.get_string,
+            }
+            for comp, values in info.parameters.items():
+                for name, (kind, text) in values.items():
+                    if kind == "Enumeration":
+                        continue  # its start item (checked): ecos cannot read it back
+                    actual = getters[kind](f"{comp}::{name}")
+                    if not _same(kind, text, actual):
+                        raise EngineError(f"ecos did not apply {comp}.{name} = {text} (it has {actual!r})")
+            ids = [f"{c}::{o}" for c, outs in info.components.items() for o in outs]
+            for _ in range(n):
+                sim.step()
+                if not rec.add([sim.get_real(i) for i in ids]):
+                    break
+            sim.terminate()
+        finally:
+            sim.free()
     return rec.results("ecos")
 
 

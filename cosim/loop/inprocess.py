@@ -32,13 +32,27 @@ _CAUSALITY = {INPUT: "input", OUTPUT: "output", PARAMETER: "parameter"}
 
 
 def port_interface(name: str, ports: tuple[Port, ...], label: str | None = None) -> Interface:
-    """The interface a build of these ports declares (value references in declaration order)."""
+    """The interface a build of these ports declares (value references in declaration order).
+
+    A choice is the build's Enumeration (FMI 2.0 section 2.2.3): its declared type, items valued 1..n and the
+    start item's value, so the kernel sets it by an item's name or value as it sets the FMU's.
+    """
     variables = {}
     for vr, p in enumerate(ports):
         variability = "fixed" if p.causality == PARAMETER else ("continuous" if p.kind == "Real" else "discrete")
-        start = None if p.causality == OUTPUT else str(p.start)
+        start = None if p.causality == OUTPUT else str(p.item_value(p.start) if p.choices else p.start)
+        items = tuple((item, k) for k, item in enumerate(p.choices, start=1))
         variables[p.name] = Variable(
-            p.name, vr, p.kind, _CAUSALITY[p.causality], variability, p.unit, p.description, start
+            p.name,
+            vr,
+            p.fmi_type,
+            _CAUSALITY[p.causality],
+            variability,
+            p.unit,
+            p.description,
+            start,
+            p.type_name if p.choices else None,
+            items,
         )
     depends = {o: frozenset(i) for o, i in output_dependencies(ports).items()}
     return Interface(name, variables, depends, label)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from ..common.ports import Port, real_input, real_output, real_parameter, string_parameter
-from .allocation import LARGE_ERROR_THRUST, MOMENT_ONLY
+from ..common.ports import Port, choice_parameter, real_input, real_output, real_parameter
+from .allocation import FULL, MOMENT_ONLY
 
 #: Largest theta_max accepted: theta_max must be < pi/2 so that cos(theta_cmd - theta) > 0 in (62).
 THETA_MAX_HIGH = math.pi / 2 - 1e-12
@@ -38,12 +38,14 @@ PARAMETERS: tuple[Port, ...] = (
         0.0,
         THETA_MAX_HIGH,
     ),
-    string_parameter(
+    choice_parameter(
         "large_error_thrust",
-        "Cases 4, 5 of (63)/(64), |theta_cmd - theta| > theta_max: 'moment-only' realises |M_y|/l of thrust as "
-        "printed; 'full' keeps T_hat and adds |M_y| with the sign of the error (text after (64))",
+        "Thrust of cases 4, 5 of (63)/(64), where |theta_cmd - theta| > theta_max",
         MOMENT_ONLY,
-        LARGE_ERROR_THRUST,
+        {
+            MOMENT_ONLY: "The thrust realises |M_y|/l only, as (63)/(64) print it.",
+            FULL: "The thrust keeps T_hat and adds |M_y| with the sign of the error (the text after (64)).",
+        },
     ),
 )
 

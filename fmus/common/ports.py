@@ -3,15 +3,19 @@
 A model declares its FMI interface once, as a tuple of :class:`Port`. The
 pythonfmu adapter (:mod:`fmus.common.slave`) registers the variables from it,
 and the build (:mod:`fmus.packaging`) completes ``modelDescription.xml`` from
-the same tuple (units, descriptions, output dependencies). Nothing here
+the same tuple (units, descriptions, output dependencies, enumerations). Nothing here
 imports pythonfmu, so the declarations can be read without it.
+
+A choice (a String parameter with a fixed set of allowed values) is an FMI 2.0 Enumeration (section 2.2.3):
+items valued 1..n in declaration order, each with its own description, so that a tool offers the choices.
+The model reads the item's name (``values["law"] == "mrac-pp"``); the adapter maps the item's value.
 """
 
 from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 Value = float | str | int | bool
@@ -38,13 +42,15 @@ class Port:
         unit: SI unit in FMI notation (``"m/s"``, ``"N.m"``, ``"1"``); ``""`` for strings.
         description: What the variable is, with the paper's equation where it has one.
         start: Start value (inputs and parameters); outputs are calculated.
-        kind: ``"Real"``, ``"Integer"``, ``"Boolean"`` or ``"String"``.
+        kind: ``"Real"``, ``"Integer"``, ``"Boolean"`` or ``"String"``: the type of the value the model reads
+            (a choice's is the item's name, a String; its FMI type is :attr:`fmi_type`).
         depends_on: For outputs, the inputs they depend on directly (direct
             feedthrough); ``()`` for none, :data:`ALL_INPUTS` for all.
         low, high: Closed valid range of a Real or Integer parameter or input
             (``None``: unbounded). Checked at initialization.
-        choices: Allowed values of a String parameter (``()``: any).
+        choices: Allowed values of a String parameter (``()``: any): the names of its Enumeration's items.
         nominal: Typical magnitude of a Real (> 0); ``None``: :meth:`typical` derives it from ``start``.
+        items: One sentence per choice, in the order of ``choices``: each item's description.
     """
 
     name: str
@@ -58,6 +64,44 @@ class Port:
     high: float | None = None
     choices: tuple[str, ...] = ()
     nominal: float | None = None
+    items: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.choices:
+            return
+        if self.kind != "String" or self.causality != PARAMETER:
+            raise ValueError(f"port {self.name}: only a String parameter has choices")
+        if len(self.items) != len(self.choices) or not all(text.strip() for text in self.items):
+            raise ValueError(f"port {self.name}: give one description per choice ({len(self.choices)})")
+        if len(set(self.choices)) != len(self.choices) or self.start not in self.choices:
+            raise ValueError(f"port {self.name}: choices must differ and hold the start {self.start!r}")
+
+    @property
+    def fmi_type(self) -> str:
+        """The type its modelDescription declares: ``"Enumeration"`` for a choice, else :attr:`kind`."""
+        return "Enumeration" if self.choices else self.kind
+
+    @property
+    def type_name(self) -> str:
+        """Name of a choice's SimpleType (FMI 2.0 section 2.2.3): the port's name in CamelCase (``GustShape``)."""
+        return "".join(part[:1].upper() + part[1:] for part in self.name.split("_"))
+
+    def item_value(self, name: object) -> int | None:
+        """The value (1..n) of the item ``name`` of a choice; None if it is not one."""
+        try:
+            return self.choices.index(name) + 1  # type: ignore[arg-type]
+        except ValueError:
+            return None
+
+    def item_name(self, value: object) -> str | None:
+        """The name of the item valued ``value`` (1..n) of a choice; None if there is none."""
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= len(self.choices):
+            return None
+        return self.choices[value - 1]
+
+    def allowed_items(self) -> str:
+        """``1 'mrac-pp', 2 'mrac'``: a choice's items as a message lists them."""
+        return ", ".join(f"{k} {name!r}" for k, name in enumerate(self.choices, start=1))
 
     def typical(self) -> float | None:
         """The nominal to declare: ``nominal``, else |start| when it is far from 1 (:data:`NOMINAL_FAR`), else None.
@@ -116,9 +160,16 @@ def real_parameter(
     return Port(name, PARAMETER, unit, description, start, "Real", (), low, high)
 
 
-def string_parameter(name: str, description: str, start: str, choices: tuple[str, ...] = ()) -> Port:
-    """A fixed String parameter."""
-    return Port(name, PARAMETER, "", description, start, "String", (), None, None, choices)
+def string_parameter(name: str, description: str, start: str) -> Port:
+    """A fixed String parameter of free text (a file name)."""
+    return Port(name, PARAMETER, "", description, start, "String", (), None, None)
+
+
+def choice_parameter(name: str, description: str, start: str, items: Mapping[str, str]) -> Port:
+    """A fixed choice, an Enumeration in FMI: ``items`` maps each allowed value to its description, in item order."""
+    return Port(
+        name, PARAMETER, "", description, start, "String", (), None, None, tuple(items), None, tuple(items.values())
+    )
 
 
 def by_causality(ports: Iterable[Port], causality: str) -> tuple[Port, ...]:

@@ -14,7 +14,13 @@ A model subclasses :class:`PortSlave`, declares ``PORTS`` (see
 - :meth:`PortSlave.advance` integrates the internal state over one
   communication step with the inputs held.
 
-The port values live in ``self.values`` (name -> value). Value references are
+The port values live in ``self.values`` (name -> value). A choice (:attr:`fmus.common.ports.Port.choices`) is
+an FMI Enumeration, which travels as an Integer (FMI 2.0 section 2.1.7): pythonfmu 0.7 has no Enumeration
+variable, so it is registered as an Integer (the build declares the Enumeration, :mod:`fmus.packaging`), and
+``fmi2SetInteger`` of an item's value stores the item's name, which the model reads (``values["law"] ==
+"mrac-pp"``); a value that is no item is refused with fmi2Error. ``fmi2SetString`` of an item's name is
+accepted too (the interface of earlier builds, where a choice was a String), checked when initialization ends.
+Value references are
 batched: one ``fmi2GetReal`` call reads any number of outputs with one
 evaluation; the name lookups of a batch are made once and kept (the master
 sends the same batch at every step), so a call costs about what pythonfmu's
@@ -101,6 +107,7 @@ class PortSlave(FmuStateMixin, Fmi2Slave):
         self._input_names = tuple(p.name for p in self.PORTS if p.causality == INPUT and p.kind == "Real")
         self._is_input = {p.name: p.causality == INPUT for p in self.PORTS}
         self._is_parameter = {p.name: p.causality == PARAMETER for p in self.PORTS}
+        self._choices = {p.name: p for p in self.PORTS if p.choices}  # Enumerations: item value <-> name
         self._input_values = _values_of(self._input_names)
         self._readers: dict[tuple[int, ...], Callable[[dict[str, Value]], list]] = {}  # vrs -> reader of a batch
         self._writers: dict[tuple[int, ...], tuple[str, ...] | None] = {}  # vrs -> names, if all are Real inputs
@@ -136,7 +143,13 @@ class PortSlave(FmuStateMixin, Fmi2Slave):
                 kwargs["variability"] = Fmi2Variability.fixed
             else:
                 kwargs["variability"] = Fmi2Variability.continuous if port.kind == "Real" else Fmi2Variability.discrete
-        self.register_variable(_KINDS[port.kind](name, **kwargs), nested=False)
+        kind = port.kind
+        if port.choices:  # an Enumeration, as an Integer of the item's value (the build declares its type)
+            kind = "Integer"
+            kwargs["start"] = port.item_value(port.start)
+            kwargs["getter"] = lambda: port.item_value(values[name]) or 0
+            kwargs["setter"] = lambda v: values.__setitem__(name, port.item_name(v) or values[name])
+        self.register_variable(_KINDS[kind](name, **kwargs), nested=False)
         self._names.append(name)
 
     # ------------------------------------------------------------------ hooks
@@ -298,9 +311,17 @@ class PortSlave(FmuStateMixin, Fmi2Slave):
         return [str(self.values[self._names[vr]]) for vr in vrs]
 
     def get_integer(self, vrs: list[int]) -> list[int]:
-        if self._dirty:
+        if self._dirty and not all(self._is_parameter[self._names[vr]] for vr in vrs):  # a parameter needs no build
             self._refresh()
-        return [int(self.values[self._names[vr]]) for vr in vrs]  # type: ignore[arg-type]
+        if not self._choices:
+            return [int(self.values[self._names[vr]]) for vr in vrs]  # type: ignore[arg-type]
+        out = []
+        for vr in vrs:
+            name = self._names[vr]
+            port = self._choices.get(name)
+            # an Enumeration: its item's value (0 for a String set that is no item, refused at initialization)
+            out.append(int(self.values[name]) if port is None else port.item_value(self.values[name]) or 0)  # type: ignore[arg-type]
+        return out
 
     def get_boolean(self, vrs: list[int]) -> list[bool]:
         if self._dirty:
@@ -315,7 +336,13 @@ class PortSlave(FmuStateMixin, Fmi2Slave):
                 store[name] = cast(value)
                 self._dirty = True
             elif (is_parameter := self._is_parameter[name]) and not self._initialized:
-                store[name] = cast(value)
+                if cast is int and name in self._choices:  # an Enumeration's item value
+                    item = self._item(name, value)
+                    if item is None:
+                        continue
+                    store[name] = item
+                else:
+                    store[name] = cast(value)
                 self._ready = False  # parameters changed before initialization: build again
                 self.refusal = None
             else:  # FMI 2.0 sec 4.2.4: fixed parameters only until initialization ends, outputs never
@@ -324,6 +351,18 @@ class PortSlave(FmuStateMixin, Fmi2Slave):
                     f"{type(self).__name__}: {name} = {value!r} refused: {name} is {what}; it stays {store[name]!r}",
                     Fmi2Status.error,
                 )
+
+    def _item(self, name: str, value: Value) -> str | None:
+        """The name of the item of Enumeration ``name`` valued ``value``; None (the refusal logged) if none is."""
+        port = self._choices[name]
+        item = port.item_name(value)
+        if item is None:
+            self.log(
+                f"{type(self).__name__}: {name} = {value!r} refused: {name} is an Enumeration of the items "
+                f"{port.allowed_items()}; it stays {self.values[name]!r}",
+                Fmi2Status.error,
+            )
+        return item
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         key = tuple(vrs)

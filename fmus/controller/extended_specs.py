@@ -13,26 +13,35 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from .specs import Spec, Value
-
-#: String parameters of the extension and their allowed values (first = default = the paper's reading).
-EXTENDED_CHOICES: dict[str, tuple[str, ...]] = {
-    "design_model": ("paper", "thrust-coupled"),
-    "A_tilde_transient_source": ("parameter", "shifted-lqr"),
-    "pitch_dead_zone": ("printed", "zero-thrust"),
-}
+from .specs import Spec, Value, choice_specs
 
 _CHOICE_TEXT = {
-    "design_model": "model (1), (2) of the output-tracking design (11)-(13): 'paper' (the decoupled double "
-    "integrators of Sec IV.E, D_p parameter) or 'thrust-coupled' (extension, not in the paper: the hover "
-    "linearization of (42)-(47) through (58) and (62)-(64), xddot = -g (theta - pi/2), D_p from (58))",
-    "A_tilde_transient_source": "A~_transient of (36), (37), (41): 'parameter' (A_tilde_transient[i,j], the "
-    "Appendix) or 'shifted-lqr' (extension: A~ - B~ K_s with K_s the LQR gain of (A~ + s I, B~, Q_LQR, R_LQR), "
-    "s = transient_shift |Re lambda_min(A~_ref)|, so that (36) holds exactly and Re lambda_max(A~_transient) "
-    "< -s <= Re lambda_min(A~_ref))",
-    "pitch_dead_zone": "dead zone of (58): 'printed' (|F_Z - m g| <= eps_Z, around the hover thrust) or "
-    "'zero-thrust' (extension: |F_Z| <= eps_Z, around zero thrust, as the text after (58) motivates it)",
+    "design_model": "model (1), (2) of the output-tracking design (11)-(13)",
+    "A_tilde_transient_source": "where A~_transient of (36), (37), (41) comes from",
+    "pitch_dead_zone": "dead zone of the command pitch (58)",
 }
+
+#: Each choice of the extension, its items (first = default = the paper's reading) and one sentence per item.
+_ITEMS: dict[str, dict[str, str]] = {
+    "design_model": {
+        "paper": "The decoupled double integrators of Sec IV.E, D_p a parameter.",
+        "thrust-coupled": "Extension, not in the paper: the hover linearization of (42)-(47) through (58) and "
+        "(62)-(64), xddot = -g (theta - pi/2), D_p from (58).",
+    },
+    "A_tilde_transient_source": {
+        "parameter": "A_tilde_transient[i,j] (the Appendix).",
+        "shifted-lqr": "Extension: A~ - B~ K_s with K_s the LQR gain of (A~ + s I, B~, Q_LQR, R_LQR), s = "
+        "transient_shift |Re lambda_min(A~_ref)|, so that (36) holds exactly and Re lambda_max(A~_transient) < -s "
+        "<= Re lambda_min(A~_ref).",
+    },
+    "pitch_dead_zone": {
+        "printed": "|F_Z - m g| <= eps_Z, around the hover thrust, as (58) prints it.",
+        "zero-thrust": "Extension: |F_Z| <= eps_Z, around zero thrust, as the text after (58) motivates it.",
+    },
+}
+
+#: Choices of the extension and their allowed values (first = default = the paper's reading).
+EXTENDED_CHOICES: dict[str, tuple[str, ...]] = {name: tuple(items) for name, items in _ITEMS.items()}
 
 
 def _specs() -> tuple[Spec, ...]:
@@ -45,8 +54,7 @@ def _specs() -> tuple[Spec, ...]:
             "III.2's rate condition)",
         )
     ]
-    for name, allowed in EXTENDED_CHOICES.items():
-        s.append(Spec(name, allowed[0], "", _CHOICE_TEXT[name], allowed))
+    s += choice_specs(_CHOICE_TEXT, _ITEMS)
     return tuple(s)
 
 

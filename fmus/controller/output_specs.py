@@ -20,6 +20,7 @@ from .specs import (
     CONTROL_UNITS,
     OUTPUT_UNITS,
     Spec,
+    choice_specs,
     derived_unit,
     diagonal_weight_units,
     matrix_specs,
@@ -28,23 +29,37 @@ from .specs import (
     weight_unit,
 )
 
-#: String parameters of the output-tracking laws and their allowed values (first = default).
-OUTPUT_CHOICES: dict[str, tuple[str, ...]] = {
-    "output_sign": ("printed", "lyapunov"),
-    "output_y": ("physical", "model"),
-    "M_tilde_source": ("lmi", "parameter"),
-    "integral_start": ("zero", "trim"),
+_CHOICE_TEXT = {
+    "output_sign": "sign of the adaptive laws (16), (39)",
+    "output_y": "y in e_y,I of (12)",
+    "M_tilde_source": "where M~ of (32), (33) comes from",
+    "integral_start": "e_y,I(t0) and the first 3 entries of x~_ref(t0)",
 }
 
-_CHOICE_TEXT = {
-    "output_sign": "sign of (16), (39): 'printed' (+, as printed) or 'lyapunov' (-, the sign that makes dV/dt "
-    "<= 0, as in (8), (29), (40))",
-    "output_y": "y in e_y,I of (12): 'physical' (y = C_p x_p = [theta, x_A, z_A], Sec IV.E) or 'model' "
-    "(y = C_p x_p + D_p (u + Theta^T Phi) as (2), integrated exactly as C_p x_p + D_p B_p^+ (x_p - x_p(t0)))",
-    "integral_start": "e_y,I(t0) and the first 3 entries of x~_ref(t0): 'zero' as (12), (13), or 'trim': the "
-    "equilibrium of (13) for y_cmd = C_p x_p(t0), so that the baseline -K_LQR x(t0) = 0 (bumpless start)",
-    "M_tilde_source": "'lmi': M~ solved from (33) at initialization (cvxpy, Clarabel); 'parameter': M_tilde[i,j]",
+#: Each choice of the output-tracking laws, its items (first = default) and one sentence per item.
+_ITEMS: dict[str, dict[str, str]] = {
+    "output_sign": {
+        "printed": "+, as (16), (39) print it.",
+        "lyapunov": "-, the sign that makes dV/dt <= 0, as in (8), (29), (40).",
+    },
+    "output_y": {
+        "physical": "y = C_p x_p = [theta, x_A, z_A] (Sec IV.E).",
+        "model": "y = C_p x_p + D_p (u + Theta^T Phi) as (2), integrated exactly as C_p x_p + D_p B_p^+ (x_p - "
+        "x_p(t0)).",
+    },
+    "M_tilde_source": {
+        "lmi": "M~ solved from (33) at initialization (cvxpy, Clarabel).",
+        "parameter": "M~ = M_tilde[i,j].",
+    },
+    "integral_start": {
+        "zero": "0, as (12), (13).",
+        "trim": "The equilibrium of (13) for y_cmd = C_p x_p(t0), so that the baseline -K_LQR x(t0) = 0 (a "
+        "bumpless start).",
+    },
 }
+
+#: Choices of the output-tracking laws and their allowed values (first = default).
+OUTPUT_CHOICES: dict[str, tuple[str, ...]] = {name: tuple(items) for name, items in _ITEMS.items()}
 
 
 def transient_matrix_paper() -> np.ndarray:
@@ -111,8 +126,7 @@ def _specs() -> tuple[Spec, ...]:
         weight_unit(x),
         "M~ of (32), (33), used if M_tilde_source = 'parameter'; unit 1/([x_i][x_j])",
     )
-    for name, allowed in OUTPUT_CHOICES.items():
-        s.append(Spec(name, allowed[0], "", _CHOICE_TEXT[name], allowed))
+    s += choice_specs(_CHOICE_TEXT, _ITEMS)
     return tuple(s)
 
 

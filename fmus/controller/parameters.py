@@ -8,7 +8,7 @@ Naming scheme (every name is a flat FMI scalar a third-party tool can set):
 - A_ref and A_transient through their gains (Sec IV.E): ``K_P_inner``, ``K_D_inner``, ``K_P_outer[i,j]``,
   ``K_D_outer[i,j]`` and ``K_P_transient_inner``, ..., ``K_D_transient_outer[i,j]``, so that
   A = blockdiag([[0, 1], [-K_P, -K_D]], [[0, I2], [-K_P, -K_D]]);
-- choices as String parameters (``law``, ``barrier``, ...), see :data:`CHOICES`.
+- choices as Enumerations (``law``, ``barrier``, ...), one description per item, see :data:`CHOICES`.
 
 Defaults are Table 1 and the Appendix "State Tracking Simulation Parameters"; the values the paper does not
 give (Q, Q_transient, K_hat(t0), K_g(t0), x_ref(t0)) are marked "choice" in their description.
@@ -30,6 +30,7 @@ from .specs import (
     Spec,
     Value,
     check_positive_diagonal,
+    choice_specs,
     derived_unit,
     diagonal_weight_units,
     matrix_of,
@@ -44,25 +45,42 @@ LAWS = ("mrac", "mrac-pp", "mrac-output", "mrac-pp-output")
 #: The laws of :mod:`.output_tracking`.
 OUTPUT_LAWS = ("mrac-output", "mrac-pp-output")
 
-#: String parameters and their allowed values (first = default).
-CHOICES: dict[str, tuple[str, ...]] = {
-    "law": ("mrac-pp", "mrac", "mrac-output", "mrac-pp-output"),
-    "barrier": ("joint", "split"),
-    "pp_gradient": ("printed", "lyapunov"),
-    "K_g_structure": ("full", "block"),
-    "x_ref0_source": ("plant", "parameter"),
+_CHOICE_TEXT = {
+    "law": "adaptive law (Thms II.1, III.1, II.2, III.2)",
+    "barrier": "barrier function of the prescribed performance (66)",
+    "pp_gradient": "row eps^T [...] B of the prescribed-performance laws (29)-(30)",
+    "K_g_structure": "structure of the gain K_g of (23), (30)",
+    "x_ref0_source": "initial state x_ref(t0) of the reference model (3)",
 }
 
-_CHOICE_TEXT = {
-    "law": "adaptive law: 'mrac' (Thm II.1, laws 7-8), 'mrac-pp' (Thm III.1, laws 23, 29-30), 'mrac-output' "
-    "(Thm II.2, laws 14-16) or 'mrac-pp-output' (Thm III.2, laws 38-40)",
-    "barrier": "'joint': one barrier (66) on e^T M e with level kappa_outer^2 + kappa_inner^2; 'split': one "
-    "barrier per loop, kappa_inner^2 - e_in^T M_in e_in and kappa_outer^2 - e_out^T M_out e_out",
-    "pp_gradient": "'printed': eps^T [P_transient - V_e h_e' M] B as in (29)-(30); 'lyapunov': "
-    "(eps^T P_transient - V_e h_e' e^T M) B, the row that cancels the gain errors in dV/dt exactly",
-    "K_g_structure": "'full': K_g in R^(6x3) as in (23), (30); 'block': K_g = blockdiag(2x1, 4x2)",
-    "x_ref0_source": "'plant': x_ref(t0) = x_p(t0) (choice); 'parameter': x_ref(t0) = x_ref0[1..6]",
+#: Each choice's items (first = default) and one sentence per item: the items of its FMI Enumeration.
+_ITEMS: dict[str, dict[str, str]] = {
+    "law": {
+        "mrac-pp": "MRAC with prescribed performance, Thm III.1 (laws 23, 29-30).",
+        "mrac": "MRAC, Thm II.1 (laws 7-8).",
+        "mrac-output": "Output-tracking MRAC, Thm II.2 (laws 14-16).",
+        "mrac-pp-output": "Output-tracking MRAC with prescribed performance, Thm III.2 (laws 38-40).",
+    },
+    "barrier": {
+        "joint": "One barrier (66) on e^T M e with level kappa_outer^2 + kappa_inner^2.",
+        "split": "One barrier per loop: kappa_inner^2 - e_in^T M_in e_in and kappa_outer^2 - e_out^T M_out e_out.",
+    },
+    "pp_gradient": {
+        "printed": "eps^T [P_transient - V_e h_e' M] B, as in (29)-(30).",
+        "lyapunov": "(eps^T P_transient - V_e h_e' e^T M) B, the row that cancels the gain errors in dV/dt exactly.",
+    },
+    "K_g_structure": {
+        "full": "K_g in R^(6x3), as in (23), (30).",
+        "block": "K_g = blockdiag(2x1, 4x2).",
+    },
+    "x_ref0_source": {
+        "plant": "x_ref(t0) = x_p(t0) (a choice: the paper gives none).",
+        "parameter": "x_ref(t0) = x_ref0[1..6].",
+    },
 }
+
+#: Choices and their allowed values (first = default).
+CHOICES: dict[str, tuple[str, ...]] = {name: tuple(items) for name, items in _ITEMS.items()}
 
 #: M of the Appendix (State Tracking Simulation Parameters).
 M_PAPER = np.array(
@@ -172,8 +190,7 @@ def _specs() -> tuple[Spec, ...]:
     for k, (state, unit, v) in enumerate(zip(STATE_NAMES, STATE_UNITS, (math.pi / 2, 0, 0, 0, 0, 0), strict=True)):
         text = f"x_ref(t0) entry {k + 1} ({state}_ref) if x_ref0_source = 'parameter' (default: the paper's x_p(t0))"
         s.append(Spec(f"x_ref0[{k + 1}]", float(v), unit, text))
-    for name, allowed in CHOICES.items():
-        s.append(Spec(name, allowed[0], "", _CHOICE_TEXT[name], allowed))
+    s += choice_specs(_CHOICE_TEXT, _ITEMS)
     return tuple(s)
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..common.controller_ports import CONTROLLER_INPUTS
-from ..common.ports import Port, real_output, real_parameter, string_parameter
+from ..common.ports import Port, choice_parameter, real_output, real_parameter
 from .parameters import SPECS
 from .specs import AUGMENTED_UNITS
 
@@ -69,7 +69,9 @@ OUTPUTS: tuple[Port, ...] = (
 
 def _parameter(spec) -> Port:  # type: ignore[no-untyped-def]
     if spec.choices:
-        return string_parameter(spec.name, spec.description, str(spec.default), spec.choices)
+        return choice_parameter(
+            spec.name, spec.description, str(spec.default), dict(zip(spec.choices, spec.items, strict=True))
+        )
     return real_parameter(spec.name, spec.unit, spec.description, float(spec.default))
 
 

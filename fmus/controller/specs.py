@@ -87,13 +87,24 @@ def derived_unit(numerator: Sequence[str] = (), denominator: Sequence[str] = ())
 
 @dataclass(frozen=True)
 class Spec:
-    """One parameter: FMI name, default, unit, description (and allowed values of a String)."""
+    """One parameter: FMI name, default, unit, description (and a choice's allowed values, with one sentence each:
+    the items of its FMI Enumeration)."""
 
     name: str
     default: Value
     unit: str
     description: str
     choices: tuple[str, ...] = ()
+    items: tuple[str, ...] = ()
+
+
+def choice_specs(descriptions: Mapping[str, str], items: Mapping[str, Mapping[str, str]]) -> list[Spec]:
+    """One :class:`Spec` per choice: ``descriptions[name]`` says what it selects, ``items[name]`` maps each allowed
+    value (the first is the default) to its sentence."""
+    return [
+        Spec(name, next(iter(items[name])), "", text, tuple(items[name]), tuple(items[name].values()))
+        for name, text in descriptions.items()
+    ]
 
 
 def matrix_names(base: str, rows: int, cols: int) -> list[str]:

@@ -9,9 +9,8 @@ refuses the ambiguity instead of silently bypassing the motors.
 
 from __future__ import annotations
 
-from ..common.ports import Port, real_input, real_output, real_parameter, string_parameter
-from .lag import OUTPUTS as OUTPUT_CHOICES
-from .lag import STEP_MEAN, UNLIMITED
+from ..common.ports import Port, choice_parameter, real_input, real_output, real_parameter
+from .lag import STATE, STEP_MEAN, UNLIMITED
 
 _HOVER_THRUST = 2.0 * 9.81 / 2.0  # m g / 2 with Table 1 values, as the plant's thrust inputs start
 
@@ -48,12 +47,14 @@ PARAMETERS: tuple[Port, ...] = (
         UNLIMITED,
         1e-300,
     ),
-    string_parameter(
+    choice_parameter(
         "output",
-        "'step-mean': the mean thrust over the step starting at t_k, with the command of t_k acting through "
-        "the lag; 'state': the thrust at t_k",
+        "Which thrust of each pair the outputs give",
         STEP_MEAN,
-        OUTPUT_CHOICES,
+        {
+            STEP_MEAN: "The mean thrust over the step starting at t_k, with the command of t_k acting through the lag.",
+            STATE: "The thrust at t_k.",
+        },
     ),
 )
 

@@ -2,8 +2,9 @@
 
 Written from what the build knows for certain: the model's README (what it computes, with the paper's
 equation numbers), its port declarations (every input, output and parameter with unit, start value, valid
-range and description), the closed loop it belongs in, and what the host must provide. Every text a port or
-README holds is HTML-escaped.
+range and description; a choice's items, each with its value and description, as its Enumeration declares
+them), the closed loop it belongs in, and what the host must provide. Every text a port or README holds is
+HTML-escaped.
 """
 
 from __future__ import annotations
@@ -41,22 +42,34 @@ def _value(v: object) -> str:
 
 
 def _range(p: Port) -> str:
+    """The valid range as HTML: a choice's items (value, name, description), else ``[low, high]``."""
+    e = html.escape
     if p.choices:
-        return " | ".join(p.choices)
+        items = zip(p.choices, p.items, strict=True)
+        return (
+            "<ul>" + "".join(f"<li>{k} <code>{e(n)}</code>: {e(t)}</li>" for k, (n, t) in enumerate(items, 1)) + "</ul>"
+        )
     lo = "" if p.low is None or not math.isfinite(p.low) else _value(float(p.low))
     hi = "" if p.high is None or not math.isfinite(p.high) else _value(float(p.high))
-    return f"[{lo or '-inf'}, {hi or 'inf'}]" if lo or hi else ""
+    return e(f"[{lo or '-inf'}, {hi or 'inf'}]") if lo or hi else ""
+
+
+def _start(p: Port) -> str:
+    """The start value; a choice's with its item value, as the Enumeration's start holds it."""
+    return f"{_value(p.start)} ({p.item_value(p.start)})" if p.choices else _value(p.start)
 
 
 def _table(ports: list[Port], start: bool) -> str:
     head = "<tr><th>name</th><th>type</th><th>unit</th>" + ("<th>start</th><th>range</th>" if start else "")
     rows = [head + "<th>description</th></tr>"]
+    e = html.escape
     for p in ports:
-        cells = [p.name, p.kind, p.unit or "-"]
+        kind = f"{p.fmi_type} {p.type_name}" if p.choices else p.kind
+        cells = [e(p.name), e(kind), e(p.unit or "-")]
         if start:
-            cells += [_value(p.start), _range(p)]
-        cells.append(p.description)
-        rows.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in cells) + "</tr>")
+            cells += [e(_start(p)), _range(p)]
+        cells.append(e(p.description))
+        rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
     return "<table>\n" + "\n".join(rows) + "\n</table>"
 
 

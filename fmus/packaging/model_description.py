@@ -13,6 +13,9 @@ declarations (:mod:`fmus.common.ports`):
   output depends on directly; ``""`` for none, as for the plant);
 - ``InitialUnknowns``: every output (outputs are ``initial="calculated"``),
   depending on its direct inputs and on the parameters;
+- every choice (:attr:`fmus.common.ports.Port.choices`, registered as an Integer: pythonfmu 0.7 has no
+  Enumeration) as an Enumeration (FMI 2.0 section 2.2.3): a ``SimpleType`` in ``TypeDefinitions`` with one
+  ``Item`` per choice (value 1..n, its own description) and ``<Enumeration declaredType=... start=...>``;
 - the model description and the default experiment;
 - the FMU's identity (FMI 2.0 section 2.2.1): a GUID derived from the build hash (the same sources give the
   same GUID; pythonfmu writes a fresh uuid1, which embeds the build host's MAC address), version, author,
@@ -138,6 +141,34 @@ def _unit_definitions(units: list[str]) -> ET.Element:
     return node
 
 
+def _type_definitions(ports: tuple[Port, ...]) -> ET.Element | None:
+    """``TypeDefinitions`` with one Enumeration ``SimpleType`` per choice (FMI 2.0 section 2.2.3), or None."""
+    choices = [p for p in ports if p.choices]
+    if not choices:
+        return None
+    node = ET.Element("TypeDefinitions")
+    for port in choices:
+        simple = ET.SubElement(node, "SimpleType", name=port.type_name, description=port.description)
+        enum = ET.SubElement(simple, "Enumeration")
+        for value, (item, text) in enumerate(zip(port.choices, port.items, strict=True), start=1):
+            ET.SubElement(enum, "Item", name=item, value=str(value), description=text)
+    if len({p.type_name for p in choices}) != len(choices):
+        raise ValueError(f"two choices share a type name: {sorted(p.type_name for p in choices)}")
+    return node
+
+
+def _as_enumeration(sv: ET.Element, port: Port) -> None:
+    """Turn the Integer pythonfmu wrote for a choice into ``<Enumeration declaredType=... start=...>``."""
+    typed = sv[0]
+    if typed.tag != "Integer":
+        raise ValueError(f"choice {port.name}: pythonfmu wrote a {typed.tag}, not the Integer of its item value")
+    start = port.item_value(port.start)
+    if typed.get("start") != str(start):
+        raise ValueError(f"choice {port.name}: start {typed.get('start')!r} is not its item value {start}")
+    sv.remove(typed)
+    sv.insert(0, ET.Element("Enumeration", declaredType=port.type_name, start=str(start)))
+
+
 def complete(
     xml_text: bytes | str,
     ports: tuple[Port, ...],
@@ -186,12 +217,18 @@ def complete(
                     sv[0].set(attr, repr(float(bound)))
             if port.unit not in used_units:
                 used_units.append(port.unit)
+        if port.choices:
+            _as_enumeration(sv, port)
         if port.causality == OUTPUT:
             sv.set("initial", "calculated")
 
-    for old in root.findall("UnitDefinitions") + root.findall("DefaultExperiment") + root.findall("ModelStructure"):
+    replaced = ("UnitDefinitions", "TypeDefinitions", "DefaultExperiment", "ModelStructure")
+    for old in [e for tag in replaced for e in root.findall(tag)]:
         root.remove(old)
     root.append(_unit_definitions(sorted(used_units)))
+    types = _type_definitions(ports)
+    if types is not None:
+        root.append(types)
     ET.SubElement(root, "DefaultExperiment", startTime="0.0", stopTime=repr(float(stop_time)), stepSize=repr(step))
 
     structure = ET.SubElement(root, "ModelStructure")

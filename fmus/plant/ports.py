@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ..common.ports import Port, real_input, real_output, real_parameter, string_parameter
+from ..common.ports import Port, choice_parameter, real_input, real_output, real_parameter
 
 #: Smallest value accepted for strictly positive quantities.
 TINY = 1e-9
@@ -65,12 +65,15 @@ PARAMETERS: tuple[Port, ...] = (
         1e-3,
         TINY,
     ),
-    string_parameter(
+    choice_parameter(
         "actuation",
-        "'thrust' (the vehicle: T_upper, T_lower through (44), (45), (47)) or 'direct-forces' (diagnostic, not a "
-        "vehicle: F_X, F_Z, M_y applied as given, bypassing the thrust realization)",
+        "What drives the vehicle: its thrusts, or (a diagnostic) the forces and moment as given",
         "thrust",
-        ("thrust", "direct-forces"),
+        {
+            "thrust": "The vehicle: T_upper, T_lower act through (44), (45), (47).",
+            "direct-forces": "A diagnostic, not a vehicle: F_X, F_Z, M_y are applied as given, bypassing the thrust "
+            "realization.",
+        },
     ),
 )
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 
-from ..common.ports import PARAMETER, Port, real_output, real_parameter, string_parameter
+from ..common.ports import PARAMETER, Port, choice_parameter, real_output, real_parameter
 from ..common.seeded import SEED_MAX
 from .dryden import H_CEILING
-from .gust import RAMP, SHAPES
+from .gust import PULSE, RAMP
 
 _NO_INPUTS = ()  # the FMU has no inputs: every output is a function of time and the parameters
 
@@ -42,12 +42,14 @@ PARAMETERS: tuple[Port, ...] = (
     real_parameter(
         "gust_duration", "s", "Build-up time t_m of the gust (gust length d_m / airspeed); (0, inf)", 1.0, 1e-9
     ),
-    string_parameter(
+    choice_parameter(
         "gust_shape",
-        "'ramp': 1-cosine up over gust_duration then hold (MIL-F-8785C sec. 3.7); 'pulse': the full 1-cosine, up "
-        "over gust_duration and back to 0 over the same time",
+        "Shape of the 1-cosine gust in time (MIL-F-8785C sec. 3.7)",
         RAMP,
-        SHAPES,
+        {
+            RAMP: "1-cosine up over gust_duration, then held (MIL-F-8785C sec. 3.7).",
+            PULSE: "The full 1-cosine: up over gust_duration and back to 0 over the same time.",
+        },
     ),
     real_parameter(
         "W20",
