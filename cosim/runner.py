@@ -146,13 +146,24 @@ def recording_for(run: Run) -> Recording | None:
 
 
 def _user_path(key: str, value: object) -> object:
-    """A ``--set`` CSV trajectory given relative to the user's working directory, made absolute.
+    """A ``--set`` trajectory file given relative to the user's working directory, made absolute.
 
-    The Reference FMU resolves a relative path in its own resources folder only (never the host's working
-    directory), so the CLI, which knows where its user stands, turns ``--set reference.trajectory=my.csv`` into
-    that file's absolute path, and refuses one that does not exist.
+    The Reference FMU flies a CSV table with ``trajectory = csv`` and resolves a relative ``trajectory_file`` in
+    its own resources folder only (never the host's working directory), so the CLI, which knows where its user
+    stands, turns ``--set reference.trajectory_file=my.csv`` into that file's absolute path, and refuses one that
+    does not exist. ``--set reference.trajectory=my.csv`` (a file where an item name goes) says how to give it.
     """
-    if not (key.endswith(".trajectory") and isinstance(value, str) and value.lower().endswith(".csv")):
+    if not isinstance(value, str):
+        return value
+    if key.endswith(".trajectory") and value.lower().endswith(".csv"):
+        from fmus.reference.trajectories import ITEMS as TRAJECTORIES
+
+        component = key.removesuffix(".trajectory")
+        raise TailsitterError(
+            f"--set {key}={value}: trajectory is one of {', '.join(TRAJECTORIES)}; a CSV file is "
+            f"--set {key}=csv --set {component}.trajectory_file={value}"
+        )
+    if not (key.endswith(".trajectory_file") and value):
         return value
     path = Path(value)
     if path.is_absolute():

@@ -149,14 +149,23 @@ def test_a_bad_set_is_still_one_line_with_exit_2(value: str, message: str, capsy
 
 
 def test_a_relative_csv_trajectory_is_the_users_file_through_the_fmu(fmu_dir: Path, tmp_path: Path) -> None:
-    """--set reference.trajectory=rel.csv reads the file in the user's working directory (made absolute by the
-    CLI, since the FMU itself never looks in the host's working directory), and a missing one is one line."""
+    """--set reference.trajectory=csv --set reference.trajectory_file=rel.csv reads the file in the user's working
+    directory (made absolute by the CLI, since the FMU itself never looks in the host's working directory); a
+    missing one, or a file given as the trajectory's item, is one line that says what to type."""
     (tmp_path / "rel.csv").write_text("time,x_user,z_user\n0,0,0\n1,2,-3\n")
     args = ["simulate", "--scenario", "state-tracking", "--law", "mrac-pp", "--stop-time", "0.05", "--fmus"]
-    p = tailsitter(*args, str(fmu_dir), "--set", "reference.trajectory=rel.csv", "--out", "o", cwd=tmp_path)
+    args += [str(fmu_dir), "--set", "reference.trajectory=csv", "--set"]
+    p = tailsitter(*args, "reference.trajectory_file=rel.csv", "--out", "o", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     with open(tmp_path / "o" / "results.csv") as f:
         last = list(csv.DictReader(f))[-1]
     assert float(last["reference.x_user"]) == pytest.approx(2.0 * float(last["time"]), rel=1e-12)
-    p = tailsitter(*args, str(fmu_dir), "--set", "reference.trajectory=missing.csv", "--out", "o2", cwd=tmp_path)
-    assert p.returncode == 2 and p.stderr.strip().count("\n") == 0 and "missing.csv: no such file" in p.stderr
+    p = tailsitter(*args, "reference.trajectory_file=missing.csv", "--out", "o2", cwd=tmp_path)
+    assert p.returncode == 2 and p.stderr.strip().count("\n") == 0
+    assert "--set reference.trajectory_file=missing.csv: no such file in the working directory" in p.stderr
+    p = tailsitter(*args, "reference.trajectory=rel.csv", "--out", "o3", cwd=tmp_path)
+    assert p.returncode == 2 and p.stderr.strip().count("\n") == 0
+    assert p.stderr.strip().endswith(
+        "trajectory is one of state-tracking, state-tracking-continuous, state-tracking-c1, output-tracking, csv; a "
+        "CSV file is --set reference.trajectory=csv --set reference.trajectory_file=rel.csv"
+    ), p.stderr

@@ -134,26 +134,34 @@ def test_hostile_strings_arrive_verbatim_and_the_process_lives(unpacked: dict, f
         head = f"{spec.model_identifier}: {name} = {value!r}"  # how every refusal of a String starts
         if len(head.encode()) < FMPY_LOG_BYTES:
             assert errors[0].startswith(head), (errors[0][:200], head[:200])
-            assert " is not one of " in errors[0] or " is neither a trajectory name" in errors[0], errors[0][:300]
+            # a choice's text is no item; a file with the default named trajectory is refused before it is looked up
+            assert " is not one of " in errors[0] or " reads no file; " in errors[0], errors[0][:300]
         else:
             assert errors[0] == _fmpy_cut(head), (errors[0][:100], len(errors[0]))
 
 
-def test_the_cli_reports_a_trajectory_with_percent_signs_in_one_line(fmu_dir: Path, tmp_path: Path) -> None:
-    """`simulate --set reference.trajectory=runs/100%s.csv`: the one-line error, the name as typed, exit 2."""
-    for value in ("runs/100%s.csv", "runs/100%.csv", "%n%n%n%n.csv"):
-        proc = subprocess.run(
-            [sys.executable, "-m", "cosim.cli", "simulate", "--system", "closed-loop", "--fmus", str(fmu_dir)]
-            + ["--stop-time", "0.02", "--out", str(tmp_path / "out"), "--set", f"reference.trajectory={value}"],
-            capture_output=True,
-            text=True,
-            cwd=tmp_path,
-            timeout=300,
-        )
-        lines = proc.stderr.strip().splitlines()
-        assert proc.returncode == 2 and len(lines) == 1, (proc.returncode, proc.stderr[-2000:])
-        assert lines[0].startswith("tailsitter: error: ") and "Traceback" not in proc.stderr
-        assert f"trajectory = {value!r} is neither a trajectory name" in lines[0], lines[0]
+def test_the_cli_reports_a_trajectory_file_with_percent_signs_in_one_line(fmu_dir: Path, tmp_path: Path) -> None:
+    """`simulate --set reference.trajectory=csv --set reference.trajectory_file=runs/100%s.csv`: the one-line error,
+    the name as typed, exit 2: the CLI's for a relative path (not in the working directory), the FMU's own (through
+    its C logger) for an absolute one."""
+    for name in ("runs/100%s.csv", "runs/100%.csv", "%n%n%n%n.csv"):
+        for value, says in (
+            (name, f"--set reference.trajectory_file={name}: no such file in the working directory {tmp_path}"),
+            (str(tmp_path / name), f"trajectory_file = {str(tmp_path / name)!r} is not an existing file; allowed: "),
+        ):
+            proc = subprocess.run(
+                [sys.executable, "-m", "cosim.cli", "simulate", "--system", "closed-loop", "--fmus", str(fmu_dir)]
+                + ["--stop-time", "0.02", "--out", str(tmp_path / "out"), "--set", "reference.trajectory=csv"]
+                + ["--set", f"reference.trajectory_file={value}"],
+                capture_output=True,
+                text=True,
+                cwd=tmp_path,
+                timeout=300,
+            )
+            lines = proc.stderr.strip().splitlines()
+            assert proc.returncode == 2 and len(lines) == 1, (proc.returncode, proc.stderr[-2000:])
+            assert lines[0].startswith("tailsitter: error: ") and "Traceback" not in proc.stderr
+            assert says in lines[0], lines[0]
 
 
 # ------------------------------------------------------------------ hostile FMU states (fmi2DeSerializeFMUstate)
@@ -309,9 +317,18 @@ def test_with_two_instances_a_refused_blob_fails_when_set(fmu_dir: Path, tmp_pat
         a.free()
 
 
+def _trajectory(d: Driven, item: str) -> None:
+    """Set the Reference's Enumeration ``trajectory`` as a host does: fmi2SetInteger of the item's value."""
+    variable = d.vars["trajectory"]
+    value = next(int(i.value) for i in variable.declaredType.items if i.name == item)
+    d.fmu.setInteger([variable.valueReference], [value])
+
+
 @pytest.fixture(scope="module")
 def reference(fmu_dir: Path, tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201 - (Driven, blob)
-    d = _driven(fmu_dir, tmp_path_factory.mktemp("ref"), "Reference", "fuzzed", {"trajectory": "output-tracking"})
+    d = Driven(fmu_dir / "Reference.fmu", tmp_path_factory.mktemp("ref"), "fuzzed")
+    _trajectory(d, "output-tracking")
+    d.start({})
     _steps(d, 0, 3)
     yield d, _serialized(d)
     d.free()
@@ -355,14 +372,15 @@ def test_the_reference_fmu_reads_a_relative_path_in_its_resources_only(
     monkeypatch.chdir(tmp_path)
     (tmp_path / "traj.csv").write_text("time,x_user,z_user\n0,0,0\n10,5,-1\n")
     for spec, says in (
-        ("traj.csv", "is neither a trajectory name nor a file in the FMU's resources folder"),
+        ("traj.csv", "is not a file in the FMU's resources folder"),
         ("../../traj.csv", "leads out of the FMU's resources folder"),
     ):
         d = Driven(fmu_dir / "Reference.fmu", tmp_path / "unzip", "ref")
-        d.set({"trajectory": spec})
+        _trajectory(d, "csv")
+        d.set({"trajectory_file": spec})
         d.fmu.setupExperiment(startTime=0.0)
         d.fmu.enterInitializationMode()
         assert status_of(d.fmu.exitInitializationMode) == 3
         errors = [text for level, text in d.log if level == "error"]
-        assert errors and errors[0].startswith(f"Reference: trajectory = {spec!r} {says}"), errors
+        assert errors and errors[0].startswith(f"Reference: trajectory_file = {spec!r} {says}"), errors
         d.free(terminate=False)

@@ -1,4 +1,8 @@
-"""Tests of the reference FMU Reference: trajectories (65), (67), the continuous reading, CSV tables."""
+"""Tests of the reference FMU Reference: trajectories (65), (67), the continuous reading, CSV tables.
+
+The slave is driven as a host drives the FMU: ``trajectory`` (an Enumeration) by its item's value through
+fmi2SetInteger, ``trajectory_file`` (a String) through fmi2SetString.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ from hypothesis import strategies as st
 from fmus.reference.ports import OUTPUTS, PARAMETERS, PORTS
 from fmus.reference.slave import Reference
 from fmus.reference.trajectories import (
+    ITEMS,
     NAMES,
     T_SATURATION_CONTINUOUS,
     CsvTrajectory,
@@ -38,9 +43,18 @@ BREAKS = {
 }
 
 
-def make(trajectory: str = "state-tracking", start: float = 0.0, resources: str | None = None) -> Reference:
+def make(
+    trajectory: str = "state-tracking", start: float = 0.0, resources: str | None = None, file: str = ""
+) -> Reference:
+    """A Reference slave initialized with ``trajectory`` (an item by its value; another name as a String, which
+    earlier builds took and initialization refuses) and ``trajectory_file``."""
     s = Reference(instance_name="t", resources=resources)
-    s.set_string([VR["trajectory"]], [trajectory])
+    if trajectory in ITEMS:
+        s.set_integer([VR["trajectory"]], [ITEMS.index(trajectory) + 1])
+    else:
+        s.set_string([VR["trajectory"]], [trajectory])
+    assert s.values["trajectory"] == trajectory
+    s.set_string([VR["trajectory_file"]], [file])
     s.setup_experiment(start)
     s.initialize()
     return s
@@ -54,8 +68,10 @@ def test_ports() -> None:
     assert [p.name for p in OUTPUTS] == OUT
     assert [p.unit for p in OUTPUTS] == ["m", "m", "m/s", "m/s", "m/s2", "m/s2"]
     assert all(p.depends_on == () and p.description for p in OUTPUTS)
-    (traj,) = PARAMETERS
-    assert traj.name == "trajectory" and traj.kind == "String" and traj.start == "state-tracking"
+    traj, file = PARAMETERS
+    assert traj.name == "trajectory" and traj.fmi_type == "Enumeration" and traj.start == "state-tracking"
+    assert traj.choices == (*NAMES, "csv") == ITEMS and len(traj.items) == 5 and traj.type_name == "Trajectory"
+    assert file.name == "trajectory_file" and file.fmi_type == "String" and file.start == "" and not file.choices
 
 
 # ---------------------------------------------------------------------- (65)
@@ -162,7 +178,7 @@ def test_csv_round_trip_reproduces_the_continuous_reading(tmp_path: Path) -> Non
     rows = ["time,x_user,z_user"] + [
         f"{t!r},{state_tracking_continuous(t).x!r},{state_tracking_continuous(t).z!r}" for t in grid
     ]
-    f = make_trajectory(_write(tmp_path / "ref.csv", "\n".join(rows) + "\n"))
+    f = make_trajectory("csv", _write(tmp_path / "ref.csv", "\n".join(rows) + "\n"))
     assert isinstance(f, CsvTrajectory)
     for k in range(0, 6001):
         t = k * 0.01 + 0.003
@@ -190,7 +206,7 @@ def test_csv_derivative_columns_are_interpolated(tmp_path: Path) -> None:
 
 def test_slave_csv_relative_to_resources(tmp_path: Path) -> None:
     _write(tmp_path / "traj.csv", "time,x_user,z_user\n0,0,0\n10,5,-1\n")
-    s = make("traj.csv", resources=str(tmp_path))
+    s = make("csv", resources=str(tmp_path), file="traj.csv")
     s.do_step(0.0, 4.0)
     assert s.get_real([VR[n] for n in OUT]) == pytest.approx([2.0, -0.4, 0.5, -0.1, 0.0, 0.0])
 
@@ -213,20 +229,41 @@ INVALID = {
 @pytest.mark.parametrize("case", list(INVALID) + ["missing file", "directory"])
 def test_invalid_trajectory_raises_value_error_naming_it(case: str, tmp_path: Path) -> None:
     if case == "unknown name":
-        spec = "state_tracking"
-    elif case == "missing file":
+        for call in (lambda: make_trajectory("state_tracking"), lambda: make("state_tracking")):
+            with pytest.raises(ValueError) as info:
+                call()
+            assert str(info.value) == "trajectory = 'state_tracking' is not one of " + ", ".join(map(repr, ITEMS))
+        return
+    if case == "missing file":
         spec = str(tmp_path / "nope.csv")
     elif case == "directory":
         spec = str(tmp_path)
     else:
         spec = _write(tmp_path / "bad.csv", INVALID[case])
-    for call in (lambda: make_trajectory(spec), lambda: make(spec)):
+    for call in (lambda: make_trajectory("csv", spec), lambda: make("csv", file=spec)):
         with pytest.raises(ValueError) as info:
             call()
         message = str(info.value)
         assert "\n" not in message
-        assert message.startswith(f"trajectory = {spec!r}")
-        assert "allowed: " + ", ".join(repr(n) for n in NAMES) in message
+        assert message.startswith(f"trajectory_file = {spec!r}")
+        assert message.endswith("allowed: a CSV file with columns time, x_user, z_user: an absolute path, or a path "
+                                "relative to the FMU's resources folder")  # fmt: skip
+
+
+def test_the_file_is_read_for_csv_only_and_csv_needs_one(tmp_path: Path) -> None:
+    """trajectory = 'csv' with no file, or a file with a named trajectory: refused, never silently ignored."""
+    path = _write(tmp_path / "t.csv", TABLE)
+    for call in (lambda: make_trajectory("csv"), lambda: make("csv")):
+        with pytest.raises(ValueError, match=r"^trajectory = 'csv' reads the CSV file trajectory_file, which is empty"):
+            call()
+    for call in (lambda: make_trajectory("output-tracking", path), lambda: make("output-tracking", file=path)):
+        with pytest.raises(ValueError) as info:
+            call()
+        assert str(info.value) == (
+            f"trajectory_file = {path!r} is given, but trajectory = 'output-tracking' reads no file; set "
+            "trajectory = 'csv' to fly the file, or leave trajectory_file empty"
+        )
+    assert make("csv", file=path).get_real([VR["x_user"]]) == [0.0]
 
 
 # ---------------------------------------------------------------------- slave
@@ -295,18 +332,21 @@ def test_a_relative_path_is_looked_up_in_the_resources_folder_only(tmp_path: Pat
     res.mkdir()
     _write(cwd / "traj.csv", TABLE)
     monkeypatch.chdir(cwd)
-    for call in (lambda: make_trajectory("traj.csv", [res]), lambda: make("traj.csv", resources=str(res))):
+    for call in (
+        lambda: make_trajectory("csv", "traj.csv", [res]),
+        lambda: make("csv", resources=str(res), file="traj.csv"),
+    ):
         with pytest.raises(ValueError) as info:
             call()
         assert str(info.value).startswith(
-            f"trajectory = 'traj.csv' is neither a trajectory name nor a file in the FMU's resources folder ({res};"
+            f"trajectory_file = 'traj.csv' is not a file in the FMU's resources folder ({res};"
         )
         assert "not in the working directory" in str(info.value)
-    with pytest.raises(ValueError, match=r"^trajectory = 'traj.csv' .* no resources folder"):
-        make_trajectory("traj.csv")  # in process, no resources: a relative path has nowhere to go
+    with pytest.raises(ValueError, match=r"^trajectory_file = 'traj.csv' .* no resources folder"):
+        make_trajectory("csv", "traj.csv")  # in process, no resources: a relative path has nowhere to go
     _write(res / "traj.csv", "time,x_user,z_user\n0,0,0\n10,50,-1\n")  # the resources' own file, another table
-    assert make_trajectory("traj.csv", [res])(10.0).x == 50.0
-    assert make_trajectory(str(cwd / "traj.csv"), [res])(10.0).x == 5.0  # an absolute path is used as given
+    assert make_trajectory("csv", "traj.csv", [res])(10.0).x == 50.0
+    assert make_trajectory("csv", str(cwd / "traj.csv"), [res])(10.0).x == 5.0  # an absolute path is used as given
 
 
 def test_a_relative_path_may_not_leave_the_resources_folder(tmp_path: Path) -> None:
@@ -317,11 +357,11 @@ def test_a_relative_path_may_not_leave_the_resources_folder(tmp_path: Path) -> N
     (res / "link.csv").symlink_to(tmp_path / "outside.csv")
     for spec in ("../outside.csv", "sub/../../outside.csv", "link.csv"):
         with pytest.raises(ValueError) as info:
-            make_trajectory(spec, [res])
-        assert str(info.value).startswith(f"trajectory = {spec!r} leads out of the FMU's resources folder ({res})")
-    assert make_trajectory("sub/../inside.csv", [res])(10.0).x == 5.0  # a '..' that stays inside is fine
+            make_trajectory("csv", spec, [res])
+        assert str(info.value).startswith(f"trajectory_file = {spec!r} leads out of the FMU's resources folder ({res})")
+    assert make_trajectory("csv", "sub/../inside.csv", [res])(10.0).x == 5.0  # a '..' that stays inside is fine
     with pytest.raises(ValueError, match="a NUL character"):
-        make_trajectory("a\0.csv", [res])
+        make_trajectory("csv", "a\0.csv", [res])
 
 
 SECRET = "hunter2-7f3a"
@@ -344,9 +384,9 @@ def test_a_refused_csv_file_is_named_never_quoted(case: str, tmp_path: Path) -> 
     else:
         path.write_text(LEAKY[case])
     with pytest.raises(ValueError) as info:
-        make_trajectory(str(path))
+        make_trajectory("csv", str(path))
     message = str(info.value)
-    assert message.startswith(f"trajectory = {str(path)!r}: cannot use it as a CSV trajectory: ")
+    assert message.startswith(f"trajectory_file = {str(path)!r}: cannot use it as a CSV trajectory: ")
     for quoted in (SECRET, "86753", "Infinity", "\\xff"):
         assert quoted not in message, message
     expected = {

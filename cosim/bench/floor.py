@@ -40,7 +40,7 @@ from fmus.plant.ports import PORTS as PLANT_PORTS
 from fmus.reference.ports import PORTS as REFERENCE_PORTS
 from fmus.reference.trajectories import make_trajectory
 
-from ..core.errors import SystemDescriptionError
+from ..core.errors import FmuError, SystemDescriptionError
 from ..core.grid import TimeGrid
 from ..core.kernel import Kernel
 from ..core.results import Results
@@ -74,6 +74,7 @@ class FloorUnit(Stepper):
 
     def __init__(self, name: str) -> None:
         self._declare(port_interface(name, self.PORTS))
+        self._ports = {p.name: p for p in self.PORTS}
         self.start_time = 0.0
 
     def bind(self, inputs: list[Variable]) -> None:  # type: ignore[override]
@@ -86,8 +87,19 @@ class FloorUnit(Stepper):
         self.failed = None
 
     def set_value(self, var: Variable, value: float | int | bool | str) -> None:
+        """Store a parameter; an Enumeration's item value (the kernel converts an item's name to it) as the item's
+        name, which the models read, as the FMU's adapter does (:class:`fmus.common.slave.PortSlave`)."""
         if var.name not in self.values:
             raise SystemDescriptionError(f"the floor knows no parameter {self.name}.{var.name}")
+        if var.type == "Enumeration":
+            port = self._ports[var.name]
+            item = port.item_name(value)
+            if item is None:
+                raise FmuError(
+                    f"{self.describe()} setting {var.name} = {value!r} failed: {self.MODEL}: {var.name} is an "
+                    f"Enumeration of the items {port.allowed_items()}"
+                )
+            value = item
         self.values[var.name] = value
 
     def setup_experiment(self, start_time: float, stop_time: float) -> None:
@@ -142,7 +154,8 @@ class ReferenceUnit(FloorUnit):
     MODEL = "Reference"
 
     def build(self) -> None:
-        self.trajectory = make_trajectory(str(self.values["trajectory"]))
+        v = self.values
+        self.trajectory = make_trajectory(str(v["trajectory"]), str(v["trajectory_file"]))
         self.time = self.start_time
 
     def evaluate(self) -> None:

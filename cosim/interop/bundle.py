@@ -1,10 +1,11 @@
 """Pack a Reference FMU's CSV trajectory into a copy of that FMU, so that an archive stands on its own.
 
-The Reference FMU reads a relative ``trajectory`` path in its own resources folder only (never in the
-host's working directory, fmus/reference/README.md). An SSP archive or a container FMU built from a system
-whose trajectory is a CSV file on this machine would name a file the receiving tool does not have. Here a
-copy of the FMU gets the file as ``resources/trajectories/<name>`` and the parameter becomes
-``trajectories/<name>``: the archive carries the data and every host reads the same bytes.
+The Reference FMU flies a CSV table with ``trajectory = csv`` and reads a relative ``trajectory_file`` in its
+own resources folder only (never in the host's working directory, fmus/reference/README.md). An SSP archive
+or a container FMU built from a system whose trajectory file is a file on this machine would name a file the
+receiving tool does not have. Here a copy of the FMU gets the file as ``resources/trajectories/<name>`` and
+``trajectory_file`` becomes ``trajectories/<name>``: the archive carries the data and every host reads the
+same bytes.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from ..core.system import System, fmu_path
 
 #: Folder inside the FMU's resources that holds the packed trajectories.
 FOLDER = "trajectories"
+#: The Reference FMU's parameter that names the CSV file.
+FILE = "trajectory_file"
 
 
 def _is_reference(path: Path) -> bool:
@@ -31,15 +34,15 @@ def _is_reference(path: Path) -> bool:
 
 
 def pack_trajectories(system: System, fmu_dir: Path | str, work: Path) -> tuple[System, list[str]]:
-    """``system`` with each CSV trajectory packed into a copy of its Reference FMU under ``work``.
+    """``system`` with each trajectory file packed into a copy of its Reference FMU under ``work``.
 
-    Returns the new system (those components name the copies by absolute path, their ``trajectory`` the
-    packed file) and one line per packed file. A CSV path that does not exist is a one-line error.
+    Returns the new system (those components name the copies by absolute path, their ``trajectory_file`` the
+    packed file) and one line per packed file. A file that does not exist is a one-line error naming it.
     """
     out, notes = system, []
     for name, entry in system.components.items():
-        value = system.parameters.get(name, {}).get("trajectory")
-        if not (isinstance(value, str) and value.lower().endswith(".csv")):
+        value = system.parameters.get(name, {}).get(FILE)
+        if not (isinstance(value, str) and value):
             continue
         source = fmu_path(entry, fmu_dir)
         if not _is_reference(source):
@@ -47,7 +50,7 @@ def pack_trajectories(system: System, fmu_dir: Path | str, work: Path) -> tuple[
         csv = Path(value)
         if not csv.is_absolute() or not csv.is_file():
             if csv.is_absolute() or not _packed(source, value):
-                raise SystemDescriptionError(f"{name}.trajectory = {value!r}: no such CSV file to pack")
+                raise SystemDescriptionError(f"{name}.{FILE} = {value!r}: no such CSV file to pack")
             continue  # already a file inside the FMU's resources
         work.mkdir(parents=True, exist_ok=True)
         copy = work / f"{name}__{source.name}"
@@ -57,9 +60,7 @@ def pack_trajectories(system: System, fmu_dir: Path | str, work: Path) -> tuple[
             if arcname in z.namelist():
                 raise SystemDescriptionError(f"{source.name} already holds {arcname}")
             z.write(csv, arcname)
-        out = out.with_component(name, str(copy.resolve())).with_parameters(
-            {f"{name}.trajectory": f"{FOLDER}/{csv.name}"}
-        )
+        out = out.with_component(name, str(copy.resolve())).with_parameters({f"{name}.{FILE}": f"{FOLDER}/{csv.name}"})
         notes.append(f"{name}: {csv} packed into {source.name} as {arcname}")
     return out, notes
 

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..common.ports import Port, real_output, string_parameter
-from .trajectories import STATE_TRACKING
+from ..common.ports import Port, choice_parameter, real_output, string_parameter
+from .trajectories import CSV, OUTPUT_TRACKING, STATE_TRACKING, STATE_TRACKING_C1, STATE_TRACKING_CONTINUOUS
 
 _TIME_ONLY = ()  # functions of time only: no direct feedthrough (the FMU has no inputs)
 
@@ -17,14 +17,24 @@ OUTPUTS: tuple[Port, ...] = (
 )
 
 PARAMETERS: tuple[Port, ...] = (
-    string_parameter(
+    choice_parameter(
         "trajectory",
-        "'state-tracking' ((65) as printed), 'state-tracking-continuous' (x_user = min(4.9 (t - 2.5), 110): "
-        "a reading of (65)), 'state-tracking-c1' (the continuous reading with its corners blended: C1, as Sec "
-        "IV.B asks), 'output-tracking' ((67) as printed), or the path of a CSV file with columns "
-        "time, x_user, z_user [, vx_user, vz_user, ax_user, az_user]: an absolute path, or a path inside the "
-        "FMU's resources folder (never looked up in the host's working directory)",
+        "The user-defined trajectory x_A,user(t), z_A,user(t): one of the paper's, or a CSV table (trajectory_file)",
         STATE_TRACKING,
+        {
+            STATE_TRACKING: "(65) as printed (Sec V.A).",
+            STATE_TRACKING_CONTINUOUS: "A reading of (65): x_user = min(4.9 (t - 2.5), 110), z_user as (65).",
+            STATE_TRACKING_C1: "The continuous reading of (65) with its corners blended: C1, as Sec IV.B asks.",
+            OUTPUT_TRACKING: "(67) as printed (Sec V.B).",
+            CSV: "The table of the CSV file trajectory_file.",
+        },
+    ),
+    string_parameter(
+        "trajectory_file",
+        "CSV file of the trajectory, read if trajectory = 'csv' (and refused otherwise): columns time, x_user, "
+        "z_user [, vx_user, vz_user, ax_user, az_user]; an absolute path, or a path inside the FMU's resources "
+        "folder (never looked up in the host's working directory)",
+        "",
     ),
 )
 

@@ -10,14 +10,16 @@ _OUTPUT_NAMES = tuple(p.name for p in OUTPUTS)  # x_user, z_user, vx_user, vz_us
 
 
 class Reference(PortSlave):
-    """User-defined reference trajectory (65), (67) or a CSV table; outputs are functions of time only."""
+    """User-defined reference trajectory (65), (67) or a CSV table (trajectory = 'csv', trajectory_file); outputs are
+    functions of time only."""
 
     description = "Reference trajectories (65) and (67) of Marshall, Carter, L'Afflitto, or a CSV table"
     PORTS = PORTS
 
     def setup(self) -> None:
         search = [self.resources] if self.resources else []
-        self.trajectory = make_trajectory(str(self.values["trajectory"]), search)
+        values = self.values
+        self.trajectory = make_trajectory(str(values["trajectory"]), str(values["trajectory_file"]), search)
         self.time = self.start_time
 
     def evaluate(self) -> None:

@@ -15,8 +15,9 @@ m, m/s, m/s2; Z points down, so altitude is ``-z``).
   user-defined trajectory (:func:`state_tracking_c1`).
 - ``"output-tracking"``: (67) of Sec V.B as printed, with its steps at
   ``t = 10`` s (``z_user``: 0 -> -4 m) and ``t = 30`` s (``x_user``: 0 -> 13 m).
-- a CSV file (:func:`load_csv`): columns ``time, x_user, z_user``, linear interpolation; an absolute
-  path as given, a relative one inside the FMU's resources folder only (:func:`resolve_csv`).
+- ``"csv"``: the table of a CSV file (:func:`load_csv`): columns ``time, x_user, z_user``, linear
+  interpolation; the file (the FMU's ``trajectory_file``) an absolute path as given, a relative one inside
+  the FMU's resources folder only (:func:`resolve_csv`).
 
 Derivatives of the analytic trajectories are the exact piecewise derivatives:
 on each half-open interval ``[t_i, t_i+1)`` of the printed cases, so at a
@@ -60,6 +61,10 @@ STATE_TRACKING_CONTINUOUS = "state-tracking-continuous"
 STATE_TRACKING_C1 = "state-tracking-c1"
 OUTPUT_TRACKING = "output-tracking"
 NAMES = (STATE_TRACKING, STATE_TRACKING_CONTINUOUS, STATE_TRACKING_C1, OUTPUT_TRACKING)
+#: The trajectory read from a file (the FMU's ``trajectory_file``).
+CSV = "csv"
+#: Every value of the FMU's ``trajectory``: the items of its Enumeration, in order.
+ITEMS = (*NAMES, CSV)
 
 CSV_REQUIRED = ("time", "x_user", "z_user")
 CSV_OPTIONAL = ("vx_user", "vz_user", "ax_user", "az_user")
@@ -283,58 +288,52 @@ def load_csv(path: str | os.PathLike[str]) -> CsvTrajectory:
 
 
 def _allowed() -> str:
-    names = ", ".join(repr(n) for n in NAMES)
     return (
-        f"allowed: {names} or a CSV file with columns {', '.join(CSV_REQUIRED)}: an absolute path, "
+        f"allowed: a CSV file with columns {', '.join(CSV_REQUIRED)}: an absolute path, "
         "or a path relative to the FMU's resources folder"
     )
 
 
-def resolve_csv(spec: str, search_dirs: Sequence[str | os.PathLike[str]] = ()) -> str:
-    """The file a ``trajectory`` path names: an absolute path as given; a relative one in ``search_dirs`` only.
+def resolve_csv(file: str, search_dirs: Sequence[str | os.PathLike[str]] = ()) -> str:
+    """The file ``trajectory_file`` names: an absolute path as given; a relative one in ``search_dirs`` only.
 
     The FMU passes its resources folder, the one folder FMI 2.0 gives an FMU (fmi2Instantiate's
     ``fmuResourceLocation``, sec 2.1.5). A relative path is never resolved against the host's working
     directory: the same FMU and parameters then read the same file in every host (fmpy, a C host, a
     campaign's worker), and a name typed for one folder cannot pick up another folder's file. A relative
     path whose file, symbolic links followed, is outside the folder it was looked up in (``../``) is
-    refused. Raises ValueError (one line, naming ``trajectory``) if there is no such file.
+    refused. Raises ValueError (one line, naming ``trajectory_file``) if there is no such file.
     """
-    if "\x00" in spec:  # no file name holds one (os.path would raise a bare ValueError)
-        raise ValueError(
-            f"trajectory = {spec!r} is neither a trajectory name nor a file name (a NUL character); {_allowed()}"
-        )
-    if os.path.isabs(spec):
-        if not os.path.isfile(spec):
-            raise ValueError(f"trajectory = {spec!r} is neither a trajectory name nor an existing file; {_allowed()}")
-        return spec
+    if "\x00" in file:  # no file name holds one (os.path would raise a bare ValueError)
+        raise ValueError(f"trajectory_file = {file!r} is not a file name (a NUL character); {_allowed()}")
+    if os.path.isabs(file):
+        if not os.path.isfile(file):
+            raise ValueError(f"trajectory_file = {file!r} is not an existing file; {_allowed()}")
+        return file
     roots = [os.path.realpath(os.fspath(d)) for d in search_dirs]
     if not roots:
         raise ValueError(
-            f"trajectory = {spec!r} is neither a trajectory name nor an absolute path, and this instance has no "
-            f"resources folder to look a relative path up in; {_allowed()}"
+            f"trajectory_file = {file!r} is not an absolute path, and this instance has no resources folder to "
+            f"look a relative path up in; {_allowed()}"
         )
     for root in roots:
-        path = os.path.realpath(os.path.join(root, spec))
+        path = os.path.realpath(os.path.join(root, file))
         if os.path.commonpath([root, path]) != root:
-            raise ValueError(f"trajectory = {spec!r} leads out of the FMU's resources folder ({root}); {_allowed()}")
+            raise ValueError(
+                f"trajectory_file = {file!r} leads out of the FMU's resources folder ({root}); {_allowed()}"
+            )
         if os.path.isfile(path):
             return path
     raise ValueError(
-        f"trajectory = {spec!r} is neither a trajectory name nor a file in the FMU's resources folder "
-        f"({', '.join(roots)}; a relative path is looked up there only, not in the working directory); {_allowed()}"
+        f"trajectory_file = {file!r} is not a file in the FMU's resources folder ({', '.join(roots)}; a relative "
+        f"path is looked up there only, not in the working directory); {_allowed()}"
     )
 
 
-def make_trajectory(spec: str, search_dirs: Sequence[str | os.PathLike[str]] = ()) -> Trajectory:
-    """The trajectory named ``spec`` (one of :data:`NAMES`), or the one tabulated in the CSV file ``spec``.
-
-    The file is found by :func:`resolve_csv` (``search_dirs``: the FMU passes its resources folder). Raises
-    ValueError with a one-line message naming ``trajectory``, the value and what is allowed.
-    """
-    if spec in ANALYTIC:
-        return ANALYTIC[spec]
-    path = resolve_csv(spec, search_dirs)
+def read_trajectory_file(file: str, search_dirs: Sequence[str | os.PathLike[str]] = ()) -> CsvTrajectory:
+    """The table of the CSV file ``file`` (found by :func:`resolve_csv`); a one-line ValueError naming
+    ``trajectory_file`` if it cannot be used."""
+    path = resolve_csv(file, search_dirs)
     try:
         return load_csv(path)
     except UnicodeDecodeError:
@@ -345,4 +344,29 @@ def make_trajectory(spec: str, search_dirs: Sequence[str | os.PathLike[str]] = (
         reason = exc.strerror or type(exc).__name__
     except ValueError as exc:
         reason = str(exc)
-    raise ValueError(f"trajectory = {spec!r}: cannot use it as a CSV trajectory: {reason}; {_allowed()}")
+    raise ValueError(f"trajectory_file = {file!r}: cannot use it as a CSV trajectory: {reason}; {_allowed()}")
+
+
+def make_trajectory(name: str, file: str = "", search_dirs: Sequence[str | os.PathLike[str]] = ()) -> Trajectory:
+    """The trajectory ``name`` (one of :data:`ITEMS`): an analytic one, or for ``"csv"`` the table of ``file``.
+
+    The FMU's two parameters, ``trajectory`` and ``trajectory_file``: the file is read for ``"csv"`` only, and
+    refused with any other name rather than silently ignored (``search_dirs``: the FMU passes its resources
+    folder). Raises ValueError with a one-line message naming the parameter, the value and what is allowed.
+    """
+    if name == CSV:
+        if not file:
+            raise ValueError(
+                f"trajectory = {CSV!r} reads the CSV file trajectory_file, which is empty; give trajectory_file "
+                f"({_allowed()})"
+            )
+        return read_trajectory_file(file, search_dirs)
+    if name not in ANALYTIC:
+        allowed = ", ".join(repr(n) for n in ITEMS)
+        raise ValueError(f"trajectory = {name!r} is not one of {allowed}")
+    if file:
+        raise ValueError(
+            f"trajectory_file = {file!r} is given, but trajectory = {name!r} reads no file; set trajectory = "
+            f"{CSV!r} to fly the file, or leave trajectory_file empty"
+        )
+    return ANALYTIC[name]
