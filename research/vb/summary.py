@@ -1,13 +1,29 @@
-"""Print research/vb/campaign.jsonl as a table."""
+"""Print research/vb/runs.jsonl (the 0-95 s runs docs/output-tracking-extended.md quotes) as a table.
+
+One line per run: label, law, how far, ratio = max e~^T M~ e~ / kappa^2, L2 and L_inf of ||e~||, peak
+T_upper + T_lower, lowest altitude, and the preset version. research/README.md says what made the rows.
+
+python research/vb/summary.py      (instant)
+"""
+
+from __future__ import annotations
 
 import json
 from pathlib import Path
 
-rows = [json.loads(l) for l in open(Path(__file__).parent / "campaign.jsonl") if l.strip()]
-for r in rows:
-    ratio = r["bound_ratio_max"]
-    print(
-        f"{r['label']:36s} h={r['step']:<7g} t_end={r['t_end']:8.3f} {'completed' if r['completed'] else 'STOPPED':9s} "
-        f"ratio={ratio if ratio is None else f'{ratio:.4g}'} L2={r['L2_error'] or 0:.4g} Linf={r['Linf_error'] or 0:.4g} "
-        f"T={r['peak_thrust'] or 0:.4g} wall={r['wall_s']:.0f}s  {'' if r['completed'] else r['stop_reason'][:110]}"
+RUNS = Path(__file__).with_name("runs.jsonl")
+
+
+def line(r: dict) -> str:
+    """One row of the table."""
+    ended = "completed" if r["completed"] else f"stopped at {r['t_end']:.3f} s"
+    return (
+        f"{r['label']:36s} {r['law']:15s} {ended:20s} ratio {r['bound_ratio_max']:<8.4g} L2 {r['L2_error']:<7.4g} "
+        f"Linf {r['Linf_error']:<7.4g} T {r['peak_thrust']:<7.4g} z_min {r['min_altitude']:<10.4g} "
+        f"{r['preset_version']}"
     )
+
+
+if __name__ == "__main__":
+    for text in RUNS.read_text().splitlines():
+        print(line(json.loads(text)))
