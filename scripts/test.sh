@@ -5,6 +5,6 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 # One BLAS thread: OpenBLAS's pool races with pythonfmu's interpreter thread at process exit.
 export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1}
-.venv/bin/ruff check fmus cosim tests bench scripts
-.venv/bin/ruff format --check fmus cosim tests bench scripts
+.venv/bin/ruff check fmus cosim tests bench scripts research
+.venv/bin/ruff format --check fmus cosim tests bench scripts research
 .venv/bin/python -m pytest "$@"
