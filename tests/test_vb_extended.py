@@ -3,8 +3,9 @@
 What is asserted: the hypotheses of Thm III.2 for the extended design (residuals of (11), (17), (37), exact (36),
 the eigenvalue conditions, M~ of (33)); that the whole loop linearized at hover (plant (42)-(47), allocator
 (62)-(64), the controller's own (14)/(38), (55), (56), (58), (60)) is the design's A~_ref with K~_g = 0 and its
-A~_transient with K~_g = K~_e; and a short in-process run through the climb of (67). The full 95 s run is in
-research/vb/campaign.py (docs/output-tracking-extended.md).
+A~_transient with K~_g = K~_e; and a short in-process run through the climb of (67). The full 95 s run is
+`tailsitter simulate --scenario output-tracking --preset extended --engine inprocess`
+(docs/output-tracking-extended.md).
 """
 
 from __future__ import annotations

@@ -146,6 +146,9 @@ def solve_lmi(A_ref: np.ndarray, margin: float = MARGIN, solver: str = "CLARABEL
     if M.value is None or constraints[0].dual_value is None or constraints[2].dual_value is None:
         raise ValueError(f"M_tilde: the LMI (33) solver {solver} ended with status {problem.status!r}, no solution")
     Mv = 0.5 * (M.value + M.value.T)
+    low = float(np.linalg.eigvalsh(Mv)[0])
+    if 0.0 < low < 1.0:  # M~ >= I holds to the solver's tolerance only: (33) is homogeneous, so rescale exactly
+        Mv = Mv / low
     Z1, Z3 = repair_dual(A, np.asarray(constraints[0].dual_value), np.asarray(constraints[2].dual_value))
     problem_text = verify(Mv, A, Z1, Z3, margin)
     if problem_text:
