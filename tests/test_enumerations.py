@@ -21,6 +21,7 @@ from cosim.core.fmi import logging_callbacks
 from cosim.core.master import simulate
 from cosim.core.system import System
 from cosim.interop import engines
+from cosim.interop.crosscheck import compare_engines
 from cosim.interop.ssp import export_ssp
 from cosim.loop.inprocess import InProcessMaster
 from cosim.loop.systems import closed_loop
@@ -239,3 +240,20 @@ def test_fmpy_ssp_sets_the_choices_of_the_ssv_without_the_string_patch(
     master = simulate(system, fmu_dir, STOP, H, **engines.MASTER_OPTIONS["fmpy"])
     differences = engines.max_relative_differences(flown, master)
     assert len(differences) == len(flown.columns) and set(differences.values()) == {0.0}, differences
+
+
+def test_libcosim_and_ecos_run_the_choices_as_integers_and_equal_the_master(fmu_dir: Path) -> None:
+    """libcosim and ecos know no Enumeration: on the archive's Integer copy they apply law = mrac and the others
+    (read back as item values) and fly the master's run on their protocol to the bit, which is not the default's."""
+    values = {
+        "controller.law": "mrac",
+        "allocator.large_error_thrust": "full",
+        "reference.trajectory": "output-tracking",
+    }
+    system = closed_loop().with_parameters({**values, "controller.K_hat0_scale": 1.0})
+    rows = compare_engines(system, fmu_dir, 0.2, H, ("libcosim", "ecos"))
+    for r in rows:
+        assert r.engine_result.completed and len(r.engine_result.time) == 20, (r.engine, r.engine_result.stop_reason)
+        assert r.differences and r.max_relative == 0.0, (r.engine, r.worst, r.max_relative)
+    default = simulate(closed_loop().with_parameters({"controller.K_hat0_scale": 1.0}), fmu_dir, 0.2, H)
+    assert not np.array_equal(default["controller.M_y"][1:], rows[0].engine_result["controller.M_y"])

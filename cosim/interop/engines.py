@@ -15,11 +15,10 @@ Three engines run the archive of :mod:`cosim.interop.ssp` unchanged:
   read back and checked. ecos does not report a step an FMU refused (fmi2Error or fmi2Discard from
   fmi2DoStep is ignored: measured), so its run stops only at a non-finite output.
 
-Neither libcosim nor ecos knows an Enumeration variable (FMI 2.0 section 2.2.3: libcosim lists none of an
-FMU's, ecos finds "no int property" of that name) nor reads an ``ssv:Enumeration`` (libcosim aborts the
-process in its SSP parser, "ssp_parser.cpp:69: Internal error"; ecos refuses "Unknown XML node in
-ssv:Parameter"). So they run an archive only where each Enumeration parameter is its FMU's start item
-(nothing to set): a copy whose ``.ssv`` leave those out; another item is an EngineError naming it.
+Neither libcosim nor ecos knows an Enumeration variable (FMI 2.0 section 2.2.3) nor reads an
+``ssv:Enumeration`` (libcosim aborts the process): both run the archive's copy of
+:func:`~cosim.interop.integer_archive.integer_archive`, whose XML declares each Enumeration as the Integer it
+travels as and gives its item's value, and read it back as that Integer.
 
 Each engine records outputs at the communication points t_1 .. t_n (not at t_0: fmpy.ssp does not
 record it, libcosim initializes inside its first step). Each couples the FMUs by Jacobi and
@@ -31,7 +30,6 @@ from __future__ import annotations
 
 import io
 import math
-import tempfile
 import zipfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -44,6 +42,7 @@ from fmpy import read_model_description
 
 from ..core.errors import TailsitterError
 from ..core.results import Results
+from .integer_archive import integer_archive
 from .ssp import OSP, SSD, SSV
 
 ENGINES = ("fmpy", "libcosim", "ecos")
@@ -77,10 +76,6 @@ class SspInfo:
     parameters: dict[str, dict[str, tuple[str, str]]] = field(default_factory=dict)
     #: Component -> Enumeration variable -> item name -> value, from the FMU's model description.
     items: dict[str, dict[str, dict[str, int]]] = field(default_factory=dict)
-    #: Component -> Enumeration variable -> the value of its start item.
-    starts: dict[str, dict[str, int]] = field(default_factory=dict)
-    #: Archive member of each ``.ssv`` -> the component it is bound to.
-    bindings: dict[str, str] = field(default_factory=dict)
     parameter_set: str | None = None
     start_time: float = 0.0
     stop_time: float | None = None
@@ -102,7 +97,6 @@ def read_ssp(path: Path | str) -> SspInfo:
             md = read_model_description(io.BytesIO(zf.read(comp.get("source", ""))))
             enums = [v for v in md.modelVariables if v.type == "Enumeration" and v.declaredType is not None]
             info.items[name] = {v.name: {i.name: int(i.value) for i in v.declaredType.items} for v in enums}
-            info.starts[name] = {v.name: int(v.start) for v in enums if v.start is not None}
             outs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
             info.components[name] = [v.name for v in outs]
             for v in outs:
@@ -110,7 +104,6 @@ def read_ssp(path: Path | str) -> SspInfo:
                 info.units[f"{name}.{v.name}"] = unit
                 info.descriptions[f"{name}.{v.name}"] = v.description or ""
             for binding in comp.findall("ssd:ParameterBindings/ssd:ParameterBinding", ns):
-                info.bindings[binding.get("source", "")] = name
                 pset = ET.fromstring(zf.read(binding.get("source", "")))
                 if info.parameter_set not in (None, pset.get("name")):
                     raise EngineError(f"{path}: parameter sets of different names; ecos applies one name")
@@ -143,11 +136,15 @@ def _typed(kind: str, text: str, items: dict[str, int] | None = None) -> Value:
     return text
 
 
-def _same(kind: str, expected: str, actual: Value) -> bool:
-    want = _typed(kind, expected)
+def _same(kind: str, expected: str, actual: Value, items: dict[str, int] | None = None) -> bool:
+    want = _typed(kind, expected, items)
     if kind == "Real":
         return float(actual) == want  # type: ignore[arg-type]
     return actual == want
+
+
+#: How libcosim and ecos read a parameter of each ``.ssv`` type back: an Enumeration as its Integer.
+_AS_INTEGER = {"Enumeration": "Integer"}
 
 
 class _Recorder:
@@ -238,40 +235,6 @@ def run_fmpy(path: Path | str, stop_time: float | None = None, step: float | Non
     return rec.results("fmpy")
 
 
-@contextmanager
-def _without_enumerations(path: Path | str, info: SspInfo, engine: str) -> Iterator[Path]:
-    """The archive, or a copy whose ``.ssv`` leave out the Enumeration parameters, each its FMU's start item
-    (for libcosim and ecos, module docstring), kept for the duration of the run; another item is refused."""
-    enums = {
-        (c, n) for c, values in info.parameters.items() for n, (kind, _) in values.items() if kind == "Enumeration"
-    }
-    for comp, name in sorted(enums):
-        text = info.parameters[comp][name][1]
-        start = info.starts[comp].get(name)
-        if _typed("Enumeration", text, info.items[comp].get(name)) != start:
-            starts = [item for item, value in info.items[comp].get(name, {}).items() if value == start]
-            raise EngineError(
-                f"{engine} cannot set {comp}.{name} = {text!r}: it knows no Enumeration variable (FMI 2.0 section "
-                f"2.2.3), so it runs only the FMU's start item {', '.join(starts) or start}"
-            )
-    if not enums:
-        yield Path(path)
-        return
-    with tempfile.TemporaryDirectory(prefix="tailsitter_ssp_") as tmp:
-        copy = Path(tmp) / Path(path).name
-        with zipfile.ZipFile(path) as src, zipfile.ZipFile(copy, "w", zipfile.ZIP_DEFLATED) as dst:
-            for member in src.infolist():
-                data = src.read(member)
-                if member.filename in info.bindings:
-                    root = ET.fromstring(data)
-                    for params in root.iter(f"{{{SSV}}}Parameters"):
-                        for p in [p for p in params if next(iter(p)).tag == f"{{{SSV}}}Enumeration"]:
-                            params.remove(p)
-                    data = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-                dst.writestr(member, data)
-        yield copy
-
-
 def run_libcosim(path: Path | str, stop_time: float | None = None, step: float | None = None) -> Results:
     """Run the archive in libcosim (libcosimpy), with the step as integer nanoseconds."""
     from libcosimpy.CosimExecution import CosimExecution
@@ -281,7 +244,7 @@ def run_libcosim(path: Path | str, stop_time: float | None = None, step: float |
     info = read_ssp(path)
     stop, h, n = _steps(info, stop_time, step)
     log_output_level(CosimLogLevel.ERROR)
-    with _without_enumerations(path, info, "libcosim") as archive:
+    with integer_archive(path) as archive:
         try:
             execution = CosimExecution.from_ssp_file(str(archive.resolve()), step_size=int(round(h * 1e9)))
         except AssertionError as exc:
@@ -307,10 +270,8 @@ def run_libcosim(path: Path | str, stop_time: float | None = None, step: float |
         }
         for comp, values in info.parameters.items():
             for name, (kind, text) in values.items():
-                if kind == "Enumeration":
-                    continue  # its start item (checked): libcosim cannot read it back
-                actual = readers[kind](index[comp], refs[comp][name])
-                if not _same(kind, text, actual):
+                actual = readers[_AS_INTEGER.get(kind, kind)](index[comp], refs[comp][name])
+                if not _same(kind, text, actual, info.items[comp].get(name)):
                     raise EngineError(f"libcosim did not apply {comp}.{name} = {text} (it has {actual!r})")
     return rec.results("libcosim")
 
@@ -324,7 +285,7 @@ def run_ecos(path: Path | str, stop_time: float | None = None, step: float | Non
     stop, h, n = _steps(info, stop_time, step)
     EcosLib.set_log_level("warn")
     rec = _Recorder(info, info.start_time, h, n)
-    with _without_enumerations(path, info, "ecos") as archive:
+    with integer_archive(path) as archive:
         try:
             sim = EcosSimulation(step_size=h, ssp_path=str(archive.resolve()))
         except Exception as exc:  # noqa: BLE001 - ecospy raises Exception with ecos's message
@@ -340,10 +301,8 @@ def run_ecos(path: Path | str, stop_time: float | None = None, step: float | Non
             }
             for comp, values in info.parameters.items():
                 for name, (kind, text) in values.items():
-                    if kind == "Enumeration":
-                        continue  # its start item (checked): ecos cannot read it back
-                    actual = getters[kind](f"{comp}::{name}")
-                    if not _same(kind, text, actual):
+                    actual = getters[_AS_INTEGER.get(kind, kind)](f"{comp}::{name}")
+                    if not _same(kind, text, actual, info.items[comp].get(name)):
                         raise EngineError(f"ecos did not apply {comp}.{name} = {text} (it has {actual!r})")
             ids = [f"{c}::{o}" for c, outs in info.components.items() for o in outs]
             for _ in range(n):
