@@ -121,7 +121,7 @@ def read_ssp(path: Path | str) -> SspInfo:
     return info
 
 
-def _typed(kind: str, text: str, items: dict[str, int] | None = None) -> Value:
+def _typed(kind: str, text: str, items: dict[str, int] | None = None, where: str = "the parameter") -> Value:
     """A ``.ssv`` value as its FMI value; an Enumeration's item name as the item's value (``items``)."""
     if kind == "Real":
         return float(text)
@@ -130,7 +130,7 @@ def _typed(kind: str, text: str, items: dict[str, int] | None = None) -> Value:
     if kind == "Enumeration":
         if items and text in items:
             return items[text]
-        raise EngineError(f"{text!r} is not an item of its Enumeration ({', '.join(items or {})})")
+        raise EngineError(f"{where} = {text!r} is not an item of its Enumeration ({', '.join(items or {})})")
     if kind == "Boolean":
         return text.strip().lower() in ("1", "true")
     return text
@@ -218,7 +218,8 @@ def run_fmpy(path: Path | str, stop_time: float | None = None, step: float | Non
     for comp, values in info.parameters.items():
         for name, (kind, text) in values.items():
             p = Parameter(name=f"{comp}.{name}")
-            value = _typed(kind, text, info.items[comp].get(name)) if kind == "Enumeration" else text
+            items = info.items[comp].get(name)
+            value = _typed(kind, text, items, f"{comp}.{name}") if kind == "Enumeration" else text
             p.type, p.value = kind, str(value)  # fmpy.ssp sets an Enumeration by int(value)
             pset.parameters.append(p)
     rec = _Recorder(info, info.start_time, h, n)
