@@ -8,8 +8,10 @@ client refuses a row whose digest is not its own, :mod:`.guard`).
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
+import shutil
 import tempfile
 import time
 from dataclasses import dataclass
@@ -199,14 +201,39 @@ def _position_errors(results: Results) -> tuple[float | None, float | None]:
     return l2_norm(results.time[ok], norm[ok]), float(np.max(norm[ok]))
 
 
+#: This process's private folder of FMU copies (:func:`fmu_cache`), made on first use.
+_FMU_ROOT: Path | None = None
+
+
+def _private_root() -> Path:
+    """A folder of this process alone (``tempfile.mkdtemp``: a fresh name, mode 0700), removed at exit.
+
+    Not a fixed name in the shared temporary directory: another user could create it first and plant FMUs there.
+    """
+    global _FMU_ROOT
+    if _FMU_ROOT is None or not _FMU_ROOT.is_dir():
+        _FMU_ROOT = Path(tempfile.mkdtemp(prefix="tailsitter-campaign-fmus-"))
+        atexit.register(shutil.rmtree, _FMU_ROOT, ignore_errors=True)
+    return _FMU_ROOT
+
+
 def fmu_cache(fmus: dict[str, bytes]) -> Path:
-    """A folder holding these FMU files, written once per content (the worker's copy of what the client sent)."""
-    digest = hashlib.sha256(b"".join(hashlib.sha256(fmus[k]).digest() for k in sorted(fmus))).hexdigest()[:16]
-    folder = Path(tempfile.gettempdir()) / f"tailsitter-campaign-fmus-{digest}"
-    folder.mkdir(parents=True, exist_ok=True)
+    """A folder holding these FMU files (the worker's copy of what the client scattered), written once per content.
+
+    The folder is in this process's private root (:func:`_private_root`), named by the SHA-256 of the contents; a
+    file already there is reused only if its SHA-256 is that of the bytes sent, else it is written again. A name
+    must be a plain ``*.fmu`` file name: the bytes come from the client, a path must not leave the folder.
+    """
+    for name in fmus:
+        if not isinstance(name, str) or Path(name).name != name or not name.endswith(".fmu") or name.startswith("."):
+            raise TailsitterError(f"FMU file name {name!r}: must be a plain NAME.fmu (no folder)")
+    sums = {name: hashlib.sha256(fmus[name]).digest() for name in sorted(fmus)}
+    digest = hashlib.sha256(b"".join(sums.values())).hexdigest()[:16]
+    folder = _private_root() / digest
+    folder.mkdir(mode=0o700, exist_ok=True)
     for name, data in fmus.items():
         path = folder / name
-        if not path.exists() or path.stat().st_size != len(data):
+        if not path.is_file() or hashlib.sha256(path.read_bytes()).digest() != sums[name]:
             tmp = path.with_name(f".{name}.{os.getpid()}.tmp")
             tmp.write_bytes(data)
             os.replace(tmp, path)
