@@ -1,7 +1,9 @@
 """One model version per campaign table: workers and rows are checked against the client's code and packages.
 
 A worker reports :func:`worker_identity` on first contact; :func:`worker_refusal` turns the reports that
-differ from the client's into one line (and the campaign does not start). Workers can join a running cluster
+differ from the client's, or of a worker with more than one thread, into one line (and the campaign does not
+start). One thread per worker process: the models' first load (pythonfmu's), the ``sys.path`` edits of
+:mod:`cosim.core.fmi` and the per-instance warnings filters are not thread-safe. Workers can join a running cluster
 later, so each row also carries the ``code_digest`` of the worker that computed it (:func:`.tasks.run_task`),
 and :func:`row_refusal` says why the client must not write a row computed under other code.
 """
@@ -10,16 +12,19 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
+from typing import Any
 
 from .kernel import code_digest, package_versions
 
 
-def worker_identity() -> dict[str, object]:
-    """What a worker says on first contact: its code digest, package versions and ``OPENBLAS_NUM_THREADS``."""
+def worker_identity(dask_worker: Any = None) -> dict[str, object]:
+    """What a worker says on first contact: its code digest, package versions, ``OPENBLAS_NUM_THREADS`` and the
+    threads it runs tasks on (``Client.run`` passes the worker as ``dask_worker``; None in the client)."""
     return {
         "code_digest": code_digest(),
         "packages": package_versions(),
         "blas": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "nthreads": None if dask_worker is None else int(dask_worker.state.nthreads),
     }
 
 
@@ -54,12 +59,14 @@ def worker_refusal(reports: Mapping[str, object], mine: Mapping[str, object]) ->
             bad.append(f"worker {address} reports {report!r}, not its code")
         elif diffs := differences(report, mine):
             bad.append(f"worker {address} runs {', '.join(diffs)}")
+        elif isinstance(n := report.get("nthreads"), int) and n != 1:
+            bad.append(f"worker {address} runs {n} threads (start it with `dask worker --nthreads 1`)")
     if not bad:
         return None
     more = f" (and {len(bad) - 1} more worker(s))" if len(bad) > 1 else ""
     return (
-        f"{bad[0]}{more}: refused, nothing ran; start every worker from the client's tree and environment "
-        "(README, Campaigns)"
+        f"{bad[0]}{more}: refused, nothing ran; start every worker from the client's tree and environment, "
+        "with one thread (README, Campaigns)"
     )
 
 
