@@ -329,6 +329,64 @@ def _read_toml(path: Path, chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     return merged
 
 
+def _toml_string(text: str) -> str:
+    """A TOML basic string: JSON's escapes, less its surrogate pairs (literal UTF-8), plus DEL (TOML 1.0, Strings)."""
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
+def _toml_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"{value!r} has no TOML form in a spec")
+        return repr(value)
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, tuple | list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"{type(value).__name__} has no TOML form in a spec")
+
+
+def _toml_key(key: str) -> str:
+    return key if _BARE_KEY.match(key) else _toml_string(key)
+
+
+def spec_toml(spec: CampaignSpec) -> str:
+    """The spec as a TOML file of its own, its ``base`` merged: :func:`load_spec` of it gives the same
+    :meth:`CampaignSpec.digest` (what a campaign folder keeps, so that it needs no other file)."""
+    c: dict[str, object] = {
+        "scenario": spec.scenario,
+        "preset": spec.preset,
+        "laws": list(spec.laws),
+        "samples": spec.samples,
+        "seed": spec.seed,
+        "sampler": spec.sampler,
+    }
+    c.update({k: v for k, v in (("stop_time", spec.stop_time), ("step", spec.step)) if v is not None})
+    c["nominal"] = spec.nominal
+    if spec.trajectory_interval is not None:
+        c["trajectory_interval"] = spec.trajectory_interval
+    else:
+        c["trajectory_points"] = spec.trajectory_points
+    if spec.disturbances:
+        c["disturbances"] = dict(spec.disturbances)
+    lines = ["[campaign]", *(f"{k} = {_toml_value(v)}" for k, v in c.items())]
+    if spec.sets:
+        lines += ["", "[sets]", *(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in spec.sets.items())]
+    for p in spec.parameters:
+        d = p.distribution
+        lines += ["", f"[parameters.{_toml_key(p.name)}]", f"distribution = {_toml_value(d.kind)}"]
+        if d.kind != "seed":
+            lines.append(f"scale = {_toml_value(d.scale)}")
+            lines += [f"{k} = {_toml_value(getattr(d, k))}" for k in DISTRIBUTION_KEYS[d.kind]]
+    return "\n".join(lines) + "\n"
+
+
 def load_spec(path: Path) -> CampaignSpec:
     """Read and check a spec file (structure and numbers; names are checked by :mod:`.validate`)."""
     path = Path(path)
