@@ -26,6 +26,7 @@ import pytest
 from test_campaign_run import N_TASKS, SPEC, _free_port, _spec_file
 
 from cosim.campaign import execute
+from cosim.campaign.collect import collect
 from cosim.campaign.execute import build_tasks, run_campaign
 from cosim.campaign.guard import worker_identity
 from cosim.campaign.spec import load_spec
@@ -159,13 +160,32 @@ def test_a_row_of_a_worker_that_joined_later_is_refused_and_the_rows_computed_be
 
 
 class _Future:
-    """What :func:`cosim.campaign.execute._collect` uses of a Dask future."""
+    """What :func:`cosim.campaign.collect.collect` uses of a Dask future."""
+
+    released: list[str] = []
 
     def __init__(self, key: str, result: object, status: str = "finished") -> None:
         self.key, self._result, self.status = key, result, status
 
-    def result(self) -> object:
+    def result(self, timeout: float | None = None) -> object:
         return self._result
+
+    def release(self) -> None:
+        self.released.append(self.key)
+
+
+class _Ready:
+    """What :func:`cosim.campaign.collect.collect` uses of ``distributed.as_completed``: one batch, then none."""
+
+    def __init__(self, futures: list[_Future], with_results: bool = False) -> None:
+        assert with_results  # the results are fetched in the background: the loop never blocks on one
+        self.batches = [[(f, f.result()) for f in futures[:2]]]
+
+    def is_empty(self) -> bool:
+        return False
+
+    def next_batch(self, block: bool = True) -> list[tuple[_Future, object]]:
+        return self.batches.pop(0) if self.batches else []
 
 
 class _Client:
@@ -196,16 +216,18 @@ def test_a_refused_row_stops_the_campaign_after_the_rows_already_computed_are_wr
     futures = [_Future(k, r) for k, r in zip("ABCDE", results, strict=True)]
     futures[4].status = "pending"
     names = {f.key: task_filename(*t.key).removesuffix(".parquet") for f, t in zip(futures, tasks, strict=True)}
-    monkeypatch.setattr(distributed, "as_completed", lambda fs: iter(fs[:2]))
+    monkeypatch.setattr(distributed, "as_completed", _Ready)
+    monkeypatch.setattr(_Future, "released", [])
     client, summary = _Client(), execute.CampaignRun(total=N_TASKS, skipped=0)
     with pytest.raises(TailsitterError) as exc:
-        execute._collect(client, futures, names, store, summary, code_digest(), None)
+        collect(client, list(futures), names, store, summary, code_digest(), None)
     assert str(exc.value).startswith(
         f"task {names['B']} ran code {'0' * 16} on worker tcp://10.0.0.9:4000 (client: {code_digest()}): row refused, "
         f"campaign stopped; 2 of {N_TASKS} rows are in {store.tasks_dir}"
     )
     assert {p.name for p in store.tasks_dir.glob("*.parquet")} == {f"{names[k]}.parquet" for k in "AC"}
     assert client.cancelled == ["E"] and summary.ran == 2
+    assert _Future.released == ["A", "B"]  # each result handed over is released: Dask would recompute it
 
 
 LOOP = """

@@ -9,6 +9,10 @@ import argparse
 import sys
 from pathlib import Path
 
+#: Seconds a campaign waits with no worker (to join, or after the last one left) before it stops: a Dask client
+#: would wait for one forever, in silence. Here, not in :mod:`.execute`, so that the parser stays light.
+WORKER_TIMEOUT = 60.0
+
 
 def cmd_campaign(args: argparse.Namespace) -> int:
     from .execute import run_campaign
@@ -28,6 +32,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
             fmu_dir=Path(args.fmus),
             progress=not args.no_progress,
             allow_code_change=args.allow_code_change,
+            worker_timeout=args.worker_timeout,
         )
     except KeyboardInterrupt:
         print(f"tailsitter: campaign interrupted; finished tasks are in {out}/tasks: add --resume", file=sys.stderr)
@@ -75,6 +80,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--workers", type=int, default=None, help="worker processes of a local cluster (default 1)")
     where.add_argument(
         "--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler, tcp://host:port"
+    )
+    p.add_argument(
+        "--worker-timeout",
+        type=float,
+        default=WORKER_TIMEOUT,
+        metavar="SECONDS",
+        help=f"stop when no worker has been connected for this long (default {WORKER_TIMEOUT:g}); --resume finishes",
     )
     p.add_argument("--resume", action="store_true", help="finish a killed or failed campaign: run only what is missing")
     p.add_argument(

@@ -42,6 +42,8 @@ from .validate import validate_spec
 
 #: Environment of each LocalCluster worker process, set before it imports numpy.
 WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+#: Loggers of a Dask client's background work, quiet while a campaign runs on a remote scheduler.
+QUIET_LOGS = ("distributed.client", "tornado.application")
 #: What ``Client`` dials: ``[scheme://]host:port``; group 1 is the port.
 _ADDRESS = re.compile(r"^(?:(?:tcp|tls|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):([0-9]{1,5})$")
 
@@ -113,11 +115,12 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        # the client's own log of a lost scheduler or worker (tracebacks, "rescheduling") is what the campaign
-        # says in one line (:class:`.collect.Watch`)
-        log = logging.getLogger("distributed.client")
-        level = log.level
-        log.setLevel(logging.CRITICAL)
+        # what the client's machinery logs of a lost scheduler or worker (tracebacks of its background gathers,
+        # "rescheduling") the campaign says in one line (:mod:`.collect`)
+        logs = [logging.getLogger(name) for name in QUIET_LOGS]
+        levels = [log.level for log in logs]
+        for log in logs:
+            log.setLevel(logging.CRITICAL)
         try:
             try:
                 client = Client(scheduler, timeout="20s")
@@ -128,7 +131,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None) -> Ite
             finally:
                 client.close()
         finally:
-            log.setLevel(level)
+            for log, level in zip(logs, levels, strict=True):
+                log.setLevel(level)
         return
     n = workers or 1
     env = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **WORKER_ENV}
