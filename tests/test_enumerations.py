@@ -16,7 +16,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
 from cosim.bench.floor import run_floor
-from cosim.core.errors import FmuError, SystemDescriptionError
+from cosim.core.errors import FmuError, SystemDescriptionError, TailsitterError
 from cosim.core.fmi import logging_callbacks
 from cosim.core.master import simulate
 from cosim.core.system import System
@@ -240,6 +240,19 @@ def test_fmpy_ssp_sets_the_choices_of_the_ssv_without_the_string_patch(
     master = simulate(system, fmu_dir, STOP, H, **engines.MASTER_OPTIONS["fmpy"])
     differences = engines.max_relative_differences(flown, master)
     assert len(differences) == len(flown.columns) and set(differences.values()) == {0.0}, differences
+    # an archive whose .ssv names no item: one line naming the parameter, from every engine's runner
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(ssp) as src, zipfile.ZipFile(bad, "w") as dst:
+        for m in src.infolist():
+            data = src.read(m)
+            if m.filename == "resources/controller.ssv":
+                data = data.replace(b'value="mrac"', b'value="%s%n"')
+            dst.writestr(m, data)
+    allowed = "is not an item of its Enumeration (mrac-pp, mrac, mrac-output, mrac-pp-output)"
+    for engine, says in (("fmpy", "controller.law"), ("libcosim", "bad.ssp: resources/controller.ssv: law")):
+        with pytest.raises(TailsitterError) as info:
+            engines.run(engine, bad)
+        assert str(info.value) == f"{says} = '%s%n' {allowed}"
 
 
 def test_libcosim_and_ecos_run_the_choices_as_integers_and_equal_the_master(fmu_dir: Path) -> None:
