@@ -29,7 +29,15 @@ class Driven:
     def set(self, values: Mapping[str, float | int | str]) -> None:
         for name, value in values.items():
             v = self.vars[name]
-            if v.type == "String":
+            if v.type == "Enumeration":  # by item name (an unknown name goes as a String, for the FMU to refuse)
+                items = {item.name: int(item.value) for item in v.declaredType.items}
+                if isinstance(value, str) and value in items:
+                    self.fmu.setInteger([v.valueReference], [items[value]])
+                elif isinstance(value, str):
+                    self.fmu.setString([v.valueReference], [value])
+                else:
+                    self.fmu.setInteger([v.valueReference], [int(value)])
+            elif v.type == "String":
                 self.fmu.setString([v.valueReference], [str(value)])
             elif v.type == "Integer":
                 self.fmu.setInteger([v.valueReference], [int(value)])

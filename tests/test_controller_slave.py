@@ -129,6 +129,14 @@ def test_fmu_state_keeps_the_adaptive_gains() -> None:
     assert _outputs(s) == after
 
 
+def _item(path, name: str, item: str) -> int:  # noqa: ANN001 - a Path
+    """The value of Enumeration ``name``'s item ``item`` in the FMU (fmpy's start_values take item values)."""
+    from fmpy import read_model_description
+
+    (var,) = [v for v in read_model_description(str(path)).modelVariables if v.name == name]
+    return next(int(i.value) for i in var.declaredType.items if i.name == item)
+
+
 def test_built_fmu_matches_the_pure_controller(tmp_path: Path) -> None:
     fmpy = pytest.importorskip("fmpy")
     from fmus.packaging import build_fmu, find
@@ -139,8 +147,9 @@ def test_built_fmu_matches_the_pure_controller(tmp_path: Path) -> None:
         str(path),
         stop_time=0.05,
         step_size=0.01,
+        output_interval=0.01,  # fmpy steps a co-simulation FMU at the output interval (else its DefaultExperiment's)
         input=inputs,
-        start_values={"x_ref0_source": "parameter", "law": "mrac-pp"},
+        start_values={"x_ref0_source": _item(path, "x_ref0_source", "parameter"), "law": _item(path, "law", "mrac-pp")},
         output=["F_X", "F_Z", "M_y", "theta_cmd", "K_norm", "theta_ref"],
     )
     pure = StateTrackingController(ControllerParams.paper(x_ref0_source="parameter"))

@@ -49,7 +49,7 @@ class Instance:
         settings = {**SETTINGS[self.md.coSimulation.modelIdentifier], **extra}
         for key, value in settings.items():
             vr, kind = self.vrs[key]
-            if kind == "String":
+            if kind in ("String", "Enumeration"):
                 self.fmu.setString([vr], [value])
             else:
                 self.fmu.setReal([vr], [value])

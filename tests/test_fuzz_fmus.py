@@ -234,8 +234,10 @@ def _hostile(controller: bytes, plant: bytes, marker: Path) -> dict[str, tuple[b
 def test_hostile_state_blobs_give_fmi2_error_and_the_run_goes_on(fmu_dir: Path, tmp_path: Path) -> None:
     """Each blob: fmi2DeSerializeFMUstate fails with fmi2Error and says why; no code runs; the run continues.
 
-    The controller, the one live instance of its FMU, steps between the refusals: its 20 steps after them are
-    the bytes of an undisturbed run.
+    The controller steps between the refusals: its 20 steps after them are the bytes of an undisturbed run.
+    pythonfmu deserializes on the FMU's class, not an instance: with one live instance of the FMU in the process
+    the refusal is at fmi2DeSerializeFMUstate; with others alive (an earlier test's, a host's second one) the
+    blob is held refused and fmi2SetFMUstate refuses it with the same reason (fmus/common/fmu_state.py).
     """
     plant = _driven(fmu_dir, tmp_path, "QuadBiplane", "plant", {"T_upper": 10.0, "vx0": 3.0})
     _steps(plant, 0, 5)
@@ -252,10 +254,15 @@ def test_hostile_state_blobs_give_fmi2_error_and_the_run_goes_on(fmu_dir: Path, 
         _steps(c, 0, 10)
         for case, (hostile, reason) in _hostile(blob, plant_blob, marker).items():
             with pytest.raises(FMICallException) as info:
-                c.fmu.deSerializeFMUstate(hostile)
+                state = c.fmu.deSerializeFMUstate(hostile)
+                try:  # held refused: the instance refuses it when it is set
+                    c.fmu.setFMUstate(state)
+                finally:
+                    c.fmu.freeFMUstate(state)
             assert info.value.status == 3, case  # fmi2Error, not fmi2Fatal
             errors = [text for level, text in c.log if level == "error"]
-            assert errors[-1].startswith("MRACController: fmi2DeSerializeFMUstate refused: "), (case, errors[-1:])
+            assert errors[-1].startswith("MRACController: fmi2"), (case, errors[-1:])
+            assert "refused: " in errors[-1], (case, errors[-1:])
             assert reason in errors[-1], (case, errors[-1])
             assert "\n" not in errors[-1]
             c.log.clear()
@@ -358,8 +365,10 @@ def test_random_and_mutated_blobs_never_make_the_fmu_fail_worse_than_fmi2_error(
         d.fmu.freeFMUstate(state)
     else:
         assert [level for level, _ in d.log] == ["error"], d.log
-    if kind in ("random", "cut") and hostile != blob:
-        assert statuses[0] == 3 or hostile.strip() == blob.strip(), (hostile[:80], d.log)
+    if len(statuses) == 2 and statuses[1] == 3:
+        assert [level for level, _ in d.log] == ["error"], d.log
+    if kind in ("random", "cut") and hostile != blob:  # refused, at deserialize or (other instances alive) at set
+        assert 3 in statuses or hostile.strip() == blob.strip(), (hostile[:80], d.log)
     assert set(statuses) <= {0, 3}, (statuses, d.log)
     assert status_of(d.fmu.doStep, 1.0, STEP) == 0, d.log
 

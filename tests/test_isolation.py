@@ -105,8 +105,11 @@ SCRIPT = textwrap.dedent(
     # an output-tracking law: its M~ must come from the shipped data, cvxpy is not there to solve (33)
     out["cvxpy_importable"] = importlib.util.find_spec("cvxpy") is not None
     ctrl = next(p for p in sys.argv[1:] if p.endswith("MRACController.fmu"))
+    from fmpy import read_model_description
+    (law,) = [v for v in read_model_description(ctrl).modelVariables if v.name == "law"]
+    item = next(int(i.value) for i in law.declaredType.items if i.name == "mrac-pp-output")
     r = simulate_fmu(ctrl, stop_time=0.1, step_size=0.01, output_interval=0.01,
-                     start_values={"law": "mrac-pp-output", "theta": 1.5707963267948966})
+                     start_values={"law": item, "theta": 1.5707963267948966})
     out["output_law"] = {"time": float(r["time"][-1]), "eMe": float(r["eMe"][-1]), "bound": float(r["eMe_bound"][-1])}
     print(json.dumps(out))
     """

@@ -38,7 +38,7 @@ def _instance(fmu_dir: Path, tmp_path: Path, ident: str, name: str) -> tuple[FMU
 def _set(fmu: FMU2Slave, vrs: dict, values: dict) -> None:
     for key, value in values.items():
         vr, kind = vrs[key]
-        (fmu.setString if kind == "String" else fmu.setReal)([vr], [value])
+        (fmu.setString if kind in ("String", "Enumeration") else fmu.setReal)([vr], [value])
 
 
 @pytest.mark.parametrize(("ident", "values", "needle"), BAD, ids=[f"{b[0]}-{next(iter(b[1]))}" for b in BAD])

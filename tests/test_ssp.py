@@ -41,10 +41,10 @@ def test_the_archive_is_ssp_1_0_with_every_connection_fmu_parameter_and_the_expe
         names = set(zf.namelist())
         assert {f"resources/{f}" for f in closed_loop().components.values()} <= names
         ssv = zf.read("resources/controller.ssv").decode()
-    assert f'name="{PARAMETER_SET}"' in ssv and '<ssv:String value="mrac-pp"' in ssv and 'value="1.0"' in ssv
+    assert f'name="{PARAMETER_SET}"' in ssv and '<ssv:Enumeration value="mrac-pp"' in ssv and 'value="1.0"' in ssv
     info = engines.read_ssp(mrac_ssp)
     assert (info.start_time, info.stop_time, info.step) == (0.0, MRAC_STOP, 0.01)
-    assert info.parameters == {"controller": {"law": ("String", "mrac-pp"), "K_hat0_scale": ("Real", "1.0")}}
+    assert info.parameters == {"controller": {"law": ("Enumeration", "mrac-pp"), "K_hat0_scale": ("Real", "1.0")}}
 
 
 def test_libcosim_and_ecos_equal_the_masters_jacobi(fmu_dir: Path, mrac_ssp: Path) -> None:
@@ -101,6 +101,6 @@ def test_export_ssp_cli(fmu_dir: Path, tmp_path: Path) -> None:
     argv = ["export-ssp", "--fmus", str(fmu_dir), "--preset", "literal", "--set", "controller.m=2.5"]
     assert main([*argv, "--out", str(out)]) == 0  # the scenario state-tracking (Sec V.A) by default
     info = engines.read_ssp(out)
-    assert info.stop_time == 50.0 and info.parameters["reference"]["trajectory"] == ("String", "state-tracking")
+    assert info.stop_time == 50.0 and info.parameters["reference"]["trajectory"] == ("Enumeration", "state-tracking")
     assert info.parameters["controller"]["m"] == ("Real", "2.5")
     assert main(["export-ssp", "--fmus", str(fmu_dir), "--set", "controller.nope=1", "--out", str(out)]) == 2

@@ -133,7 +133,8 @@ def test_core_parse_refuses_an_unknown_key_and_leaves_the_loop_keys_to_its_calle
         parse({"components": PLANT, "paramters": {}}, "s", also=())
     assert (
         str(info.value)
-        == "s: paramters: unknown key (did you mean 'parameters'? known: components, connections, parameters, recording)"
+        == "s: paramters: unknown key (did you mean 'parameters'? known: components, connections, parameters, "
+        "recording)"
     )
     assert parse({"components": PLANT, "disturbances": {}}).components == {"plant": "QuadBiplane.fmu"}
 

@@ -53,7 +53,16 @@ def outcome(res: Results, start: float = 0.0) -> Outcome:
 
 
 def libcosim(path: Path, stop: float, h: float) -> Outcome:
-    """libcosim's own loop over the whole horizon, every Real output in its buffered time-series observer."""
+    """libcosim's own loop over the whole horizon, every Real output in its buffered time-series observer.
+
+    libcosim knows no Enumeration (it aborts the process on one in a parameter set): it runs a copy of the
+    archive whose Enumerations are declared as the Integers they are (:func:`engines.integer_archive`).
+    """
+    with engines.integer_archive(path) as archive:
+        return _libcosim(Path(archive), stop, h)
+
+
+def _libcosim(path: Path, stop: float, h: float) -> Outcome:
     import math
 
     from libcosimpy.CosimEnums import CosimVariableType
@@ -83,7 +92,12 @@ def libcosim(path: Path, stop: float, h: float) -> Outcome:
 
 
 def ecos(path: Path, stop: float, h: float, csv: Path) -> Outcome:
-    """ecos's own loop (n steps in one call), every Real output in its CSV writer."""
+    """ecos's own loop (n steps in one call), every Real output in its CSV writer (Enumerations as Integers)."""
+    with engines.integer_archive(path) as archive:
+        return _ecos(Path(archive), stop, h, csv)
+
+
+def _ecos(path: Path, stop: float, h: float, csv: Path) -> Outcome:
     import math
 
     from ecospy.EcosSimulation import EcosSimulation

@@ -60,6 +60,7 @@ def build_tasks(spec: CampaignSpec, engine: str = "inprocess") -> list[Task]:
         "step": spec.step,
         "engine": engine,
         "points": spec.trajectory_points,
+        "interval": spec.trajectory_interval,
         "disturbances": tuple(spec.disturbances.items()),
     }
     tasks = []

@@ -83,6 +83,8 @@ def assembly(
     for comp, values in system.parameters.items():
         for var, value in values.items():
             kind = comps[comp].variables[var].type if var in comps[comp].variables else "Real"
+            if kind == "Enumeration":  # fmucontainer takes an Enumeration's start as its item's value
+                value = comps[comp].variables[var].convert(value, comp)
             text = ("true" if value else "false") if kind == "Boolean" and isinstance(value, bool) else str(value)
             start.append([comp, var, text])
     return {
