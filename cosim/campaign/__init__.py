@@ -7,6 +7,7 @@
 - :mod:`.store` writes each finished task at once (one Parquet file per task) and consolidates the tables;
 - :mod:`.guard` keeps one model version per table: workers and rows of other code than the client's are refused;
 - :mod:`.execute` runs the tasks on a LocalCluster or an existing Dask scheduler, with a progress bar;
+- :mod:`.collect` writes each result as it arrives and watches the scheduler and the workers;
 - :mod:`.stats`, :mod:`.report` and :mod:`.figures` make the campaign report;
 - :mod:`.cli` adds ``tailsitter campaign`` and ``tailsitter campaign-report``.
 """
