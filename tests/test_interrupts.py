@@ -20,9 +20,9 @@ STEP = 0.001
 
 
 def _start(fmu_dir: Path, out: Path, engine: str) -> subprocess.Popen[str]:
-    """A 5000 s hover, running until at least 1000 rows are in its results.csv."""
+    """A 3000 s hover (within the 5e7-cell recording guard), running until 1000 rows are in its results.csv."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "cosim.cli", "simulate", "--fmus", str(fmu_dir), "--stop-time", "5000",
+        [sys.executable, "-m", "cosim.cli", "simulate", "--fmus", str(fmu_dir), "--stop-time", "3000",
          "--step", str(STEP), "--out", str(out), "--engine", engine],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip

@@ -75,7 +75,7 @@ def test_a_refused_run_has_its_provenance(fmu_dir: Path, tmp_path: Path) -> None
 def test_a_killed_run_has_its_provenance(tmp_path: Path) -> None:
     out = tmp_path / "r"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "cosim.cli", "simulate", "--engine", "inprocess", "--stop-time", "5000",
+        [sys.executable, "-m", "cosim.cli", "simulate", "--engine", "inprocess", "--stop-time", "3000",
          "--step", "0.001", "--out", str(out)],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip

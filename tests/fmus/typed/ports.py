@@ -28,11 +28,11 @@ PORTS: tuple[Port, ...] = (
         "fail",
         PARAMETER,
         "",
-        "which call fails from fail_at on",
+        "which call fails from fail_at on: none, doStep, getReal, setReal or nan (a free String: the tests set it "
+        "as one)",
         "none",
         "String",
         depends_on=(),
-        choices=("none", "doStep", "getReal", "setReal", "nan"),
     ),
     Port("fail_at", PARAMETER, "s", "time from which the failure happens", 1e9, depends_on=()),
 )
