@@ -66,8 +66,9 @@ print(json.dumps({"completed": bool(res.completed), "reason": res.stop_reason}))
 FLOOR = 1e-12
 
 #: Signals that are angles of the velocity (alpha = atan2(zdot, xdot), gamma = theta - alpha): compared on the
-#: circle (+pi and -pi are one direction; DESIGN.md 13: alpha jumps by 2 pi with xdot < 0), and only where the
-#: speed is above :data:`FLOOR`: at hover the velocity is round-off (1e-32 m/s) and its direction none.
+#: circle (+pi and -pi are one direction; alpha jumps by 2 pi with xdot < 0: docs/design.md section 13), and
+#: only where the speed is above :data:`FLOOR`: at hover the velocity is round-off (1e-32 m/s) and its direction
+#: none.
 ANGLES = frozenset({"plant.alpha", "plant.gamma"})
 
 

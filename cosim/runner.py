@@ -85,7 +85,8 @@ def prepare(
     the preset and law; without one, the system (default ``open-loop``) runs
     with its own parameters. ``sets`` come last and win. ``diagnostic`` names one of the scenario's
     :class:`~cosim.paper.scenario.Diagnostic` (a labelled non-vehicle run: its system and values on top of the preset).
-    ``disturbances`` wires the optional components of DESIGN 10 into the system, with their presets (before ``sets``).
+    ``disturbances`` wires the optional components of docs/design.md section 10 into the system, with their
+    presets (before ``sets``).
     ``recording`` (the options) wins, key by key, over the ``"recording"`` of a system file (:func:`recording_for`).
     """
     sets = {k: _user_path(k, coerce(v)) for k, v in (sets or {}).items()}

@@ -29,7 +29,7 @@ def test_ssp_export_and_three_engines_with_wind_sensors_and_motors(fmu_dir: Path
     argv = ["engines", "--system", "closed-loop", "--controller", "PDController", "--fmus", str(fmu_dir)]
     argv += ["--wind", "dryden", "--sensors", "--motors", "--step", "0.01", "--stop-time", str(PD_STOP)]
     assert main([*argv, "--ssp", str(ssp)]) == 0  # every engine agrees with the master (1e-9 relative)
-    # the archive: the three components, their FMUs, their presets, the links of DESIGN 10
+    # the archive: the three components, their FMUs, their presets, the links of docs/design.md section 10
     ns = {"ssd": SSD, "ssv": SSV}
     with zipfile.ZipFile(ssp) as zf:
         names = set(zf.namelist())

@@ -1,4 +1,7 @@
-"""The optional components of the loop (DESIGN 10): off by default to the bit, wired as declared, one option each."""
+"""The optional components of the loop: off by default to the bit, wired as declared, one option each.
+
+docs/design.md section 10.
+"""
 
 from __future__ import annotations
 
@@ -78,7 +81,7 @@ def test_compare_with_identity_components_equals_compare_without_them_to_the_bit
         for key in ("L2_error", "Linf_error", "bound_ratio_max", "peak_thrust", "final_time"):
             assert m_off[key] == m_on[key], (law, key)
     text = (tmp_path / "on" / "comparison.md").read_text()
-    assert "Disturbances (DESIGN 10, docs/disturbances.md): wind steady, sensors, motors." in text
+    assert "Disturbances (docs/design.md section 10, docs/disturbances.md): wind steady, sensors, motors." in text
     assert "Disturbances" not in (tmp_path / "off" / "comparison.md").read_text()
 
 

@@ -143,7 +143,7 @@ def test_the_shipped_designs_need_no_cvxpy(monkeypatch) -> None:
 
 
 def test_matching_36_has_no_exact_solution_and_is_solved_by_least_squares(design) -> None:
-    assert design.residual_matching_e == pytest.approx(0.732, abs=1e-3)  # DESIGN 2: 73 %
+    assert design.residual_matching_e == pytest.approx(0.732, abs=1e-3)  # docs/design.md section 2: 73 %
     delta = design.A_transient - design.A_ref
     achieved = design.B_tilde @ design.K_e.T
     # least squares: the residual is orthogonal to the range of B~
@@ -182,7 +182,10 @@ def test_trim_silences_the_baseline_at_t0(design) -> None:
 
 @pytest.mark.parametrize("sign", ["lyapunov", "printed"])
 def test_sign_of_16_from_the_lyapunov_derivative(design, sign: str) -> None:
-    """dV/dt = -e~^T Q_y e~ for V = e~^T P_y e~ + tr(dK^T Gamma^-1 dK) only with the minus sign (DESIGN 5.3)."""
+    """dV/dt = -e~^T Q_y e~ for V = e~^T P_y e~ + tr(dK^T Gamma^-1 dK) only with the minus sign.
+
+    docs/design.md section 5.3.
+    """
     p = OutputParams.paper(law="mrac-output", output_sign=sign)
     laws = OutputLaws(design, p)
     rng = np.random.default_rng(7)

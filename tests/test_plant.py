@@ -53,7 +53,8 @@ def run(s: QuadBiplane, t_upper: float, t_lower: float, h: float, t_end: float) 
 def test_ports_have_units_descriptions_ranges_and_no_feedthrough() -> None:
     assert [p.name for p in INPUTS] == ["T_upper", "T_lower", "F_X", "F_Z", "M_y", "w_x", "w_z"]
     assert all(p.start == pytest.approx(9.81) for p in INPUTS[:2])  # the plant alone hovers
-    assert all(p.start == 0.0 for p in INPUTS[2:])  # 'direct-forces' diagnostic inputs; no wind (DESIGN 10)
+    # 'direct-forces' diagnostic inputs; no wind (docs/design.md section 10)
+    assert all(p.start == 0.0 for p in INPUTS[2:])
 
     for p in PORTS:
         assert p.unit in SI_UNITS or (p.kind == "String" and p.unit == ""), p.name

@@ -1,4 +1,7 @@
-"""The plant in a wind (DESIGN.md 10): the aerodynamics see the airspeed [xdot - w_x, zdot - w_z], nothing else."""
+"""The plant in a wind: the aerodynamics see the airspeed [xdot - w_x, zdot - w_z], nothing else.
+
+docs/design.md section 10.
+"""
 
 from __future__ import annotations
 
@@ -111,7 +114,7 @@ def test_a_head_wind_on_a_hovering_vehicle_gives_the_drag_and_lift_of_that_airsp
     d_wind = derivatives(hover, 9.81, 9.81, P2, (-speed, 0.0))
     d_fly = derivatives(flying, 9.81, 9.81, P2)
     assert _bits(d_wind[2:]) == _bits(d_fly[2:]) and d_wind[0] == 0.0 and d_fly[0] == speed
-    # the printed reading of (42), (43) at theta = pi/2 (DESIGN 8): lift pushes back (-X), drag down (+Z)
+    # (42), (43) as printed at theta = pi/2 (docs/design.md section 8): lift pushes back (-X), drag down (+Z)
     assert d_wind[2] == pytest.approx((9.81 * 2 * math.cos(math.pi / 2) - in_wind.L) / P2.m, rel=1e-12)
     assert d_wind[3] == pytest.approx((-2 * 9.81 + P2.m * P2.g + in_wind.D) / P2.m, rel=1e-12, abs=1e-15)
 

@@ -41,7 +41,7 @@ from fmus.plant.dynamics import PlantParameters
 SCENARIO = scenarios.get("output-tracking")
 HOVER = {"x": 0.0, "z": 0.0, "vx": 0.0, "vz": 0.0, "theta": math.pi / 2, "q": 0.0}
 #: Loop state order [x, z, vx, vz, theta, q, s_theta, s_x, s_z] -> design order [s (3), theta, q, x, z, xdot, zdot].
-TO_DESIGN = [6, 7, 8, 4, 5, 0, 1, 2, 3]
+TO_AUGMENTED = [6, 7, 8, 4, 5, 0, 1, 2, 3]
 
 
 def extended_params(law: str = "mrac-pp-output", **overrides: float | str) -> OutputParams:
@@ -138,7 +138,7 @@ def test_the_loop_linearized_at_hover_is_the_design_a_ref(design) -> None:
     smooth branch of (58) (the zero-thrust reading of its dead zone puts hover there)."""
     loop, c = _hover_loop(extended_params(K_hat0_scale=1.0, pitch_dead_zone="zero-thrust"), "zero")
     J = loop.jacobian(loop_state(HOVER, c.s))
-    J_design = J[np.ix_(TO_DESIGN, TO_DESIGN)]
+    J_design = J[np.ix_(TO_AUGMENTED, TO_AUGMENTED)]
     np.testing.assert_allclose(J_design, design.A_ref, atol=1e-5 * np.abs(design.A_ref).max())
     # the spectra agree too; the z chain's triple eigenvalue at -2 moves by (difference error)^(1/3)
     np.testing.assert_allclose(
@@ -148,7 +148,7 @@ def test_the_loop_linearized_at_hover_is_the_design_a_ref(design) -> None:
 
 def test_the_loop_with_k_g_at_k_e_is_the_design_a_transient(design) -> None:
     loop, c = _hover_loop(extended_params(K_hat0_scale=1.0, pitch_dead_zone="zero-thrust"), "K_e")
-    J = loop.jacobian(loop_state(HOVER, c.s))[np.ix_(TO_DESIGN, TO_DESIGN)]
+    J = loop.jacobian(loop_state(HOVER, c.s))[np.ix_(TO_AUGMENTED, TO_AUGMENTED)]
     np.testing.assert_allclose(J, design.A_transient, atol=1e-5 * np.abs(design.A_transient).max())
     assert max_real_eig(J) < design.re_min_ref
 

@@ -1,4 +1,6 @@
-"""Monte Carlo campaigns: one run per (sample, law), on dask.distributed, every finished run kept (DESIGN 11).
+"""Monte Carlo campaigns: one run per (sample, law), on dask.distributed, every finished run kept.
+
+docs/design.md section 11.
 
 - :mod:`.spec` reads a campaign spec (TOML) into a :class:`~.spec.CampaignSpec`, one-line errors naming the key;
 - :mod:`.distributions` and :mod:`.sampling` turn the spec's seed into the samples (pure functions);

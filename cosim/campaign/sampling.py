@@ -1,7 +1,7 @@
 """The campaign's samples: a design in the unit cube from the spec's seed, mapped through each distribution.
 
 Every number depends only on (seed, sampler, number of samples, parameters): never on the workers or on the
-order in which tasks finish (DESIGN 11). ``sobol`` is scipy's scrambled Sobol' sequence (its first ``n``
+order in which tasks finish (docs/design.md section 11). ``sobol`` is scipy's scrambled Sobol' sequence (its first ``n``
 points: a power of two keeps its balance properties), ``lhs`` scipy's Latin hypercube, ``random`` independent
 uniforms per sample from ``SeedSequence(seed, sample id)``, so a sample's values do not depend on ``n``.
 The nominal run (:func:`nominal_values`) flies each continuous parameter at the centre of its distribution.

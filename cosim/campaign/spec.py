@@ -14,7 +14,7 @@ Layout (README, section Campaigns, has a complete example)::
     nominal = true                          # also run the nominal vehicle once per law (default true)
     trajectory_points = 200                 # the stored trajectory: a row every horizon / 200 (in whole steps)
     # trajectory_interval = 0.1             # or a row every 0.1 s (a multiple of the step); one of the two
-    disturbances = { wind = "dryden" }      # optional: components of DESIGN 10 (as --wind/--sensors/--motors)
+    disturbances = { wind = "dryden" }      # optional: as --wind/--sensors/--motors (docs/design.md section 10)
     base = "campaign-va.toml"               # optional: start from this spec (its folder), then apply this file
 
     [sets]                                  # optional: fixed values for every run, as --set

@@ -1,4 +1,6 @@
-"""A campaign folder: each finished task written at once, the tables consolidated at the end (DESIGN 11).
+"""A campaign folder: each finished task written at once, the tables consolidated at the end.
+
+docs/design.md section 11.
 
 Layout of ``DIR``:
 

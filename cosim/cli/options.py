@@ -226,7 +226,7 @@ def add_model_options(p: argparse.ArgumentParser, stop_help: str) -> None:
 
 
 def add_disturbance_options(p: argparse.ArgumentParser) -> None:
-    """The optional components of DESIGN 10, each one option; their presets: docs/disturbances.md."""
+    """The optional components of docs/design.md section 10, each one option; their presets: docs/disturbances.md."""
     p.add_argument(
         "--wind",
         default=None,

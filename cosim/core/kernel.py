@@ -6,7 +6,7 @@ recording and CSV streaming, and Ctrl-C. The units it drives are FMI 2.0 FMUs
 (:mod:`cosim.loop.inprocess`) or the benchmark's bare models (:mod:`cosim.bench.floor`): all three get
 the same protocol, the same stop causes and the same results.
 
-Coupling (DESIGN.md section 1):
+Coupling (docs/design.md section 1):
 
 - ``gauss-seidel`` (default): at every communication point the outputs are made consistent in the order
   of the declared direct-feedthrough dependencies, so a controller's output computed from the plant's

@@ -39,7 +39,8 @@ DEFAULT_OUTPUTS: tuple[tuple[str, str], ...] = (
     *(("allocator", p.name) for p in THRUSTS),
     *(("plant", name) for name in STATE_NAMES),
 )
-#: ... and, when the optional components of the loop are in (DESIGN 10), the wind and the realized thrusts.
+#: ... and, with the optional components of the loop (docs/design.md section 10), the wind and the realized
+#: thrusts.
 OPTIONAL_OUTPUTS: tuple[tuple[str, str], ...] = (
     ("wind", "w_x"),
     ("wind", "w_z"),

@@ -1,6 +1,6 @@
 """Run the FMUs in hosts that are not Python: the environment they need, or FMUs that carry it.
 
-A pythonfmu binary embeds a Python interpreter but is not linked to libpython (DESIGN.md section 3):
+A pythonfmu binary embeds a Python interpreter but is not linked to libpython (docs/design.md section 3):
 
 1. a C or C++ host fails to load it (``undefined symbol: _Py_NoneStruct``) unless libpython is
    already loaded into the process *globally* (LD_PRELOAD): even a libpython loaded as a

@@ -21,7 +21,7 @@ from .tools import tool_command
 CHECKS = ("fmpy validate", "fmutool -check", "simulate alone")
 #: Default horizon of the simulation alone [s]. MRACController alone, its inputs held at their start
 #: values, leaves its constraint set at 0.21 s (with K_hat(t0) = 0 nothing holds the weight, so (58)
-#: commands theta_cmd = atan2(0, 0) = 0, DESIGN.md 6) and says so with fmi2Discard: the model's answer,
+#: commands theta_cmd = atan2(0, 0) = 0, docs/design.md section 6) and says so with fmi2Discard: the model's answer,
 #: not a defect of the FMU; 0.1 s stays clear of it.
 STOP_TIME = 0.1
 

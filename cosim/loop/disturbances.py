@@ -1,6 +1,8 @@
-"""The optional components of the loop (DESIGN.md 10): wind, sensors, motors. Which are on, and what they set.
+"""The optional components of the loop: wind, sensors, motors. Which are on, and what they set.
 
-All are off by default: the loop is then DESIGN section 1's, to the bit. Each one on is a component
+docs/design.md section 10.
+
+All are off by default: the loop is then docs/design.md section 1's, to the bit. Each one on is a component
 (:data:`COMPONENTS`: its name in the system and its FMU) that :func:`cosim.loop.systems.insert` wires in
 around the plant, with the parameter values of :data:`PRESETS` on top of the FMU's identity defaults
 (``--set`` and a system file's ``"parameters"`` come after them and win). The presets are the cases of

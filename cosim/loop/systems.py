@@ -1,9 +1,9 @@
-"""The built-in systems of the tail-sitter loop (DESIGN.md sections 1 and 10), by name, and system files.
+"""The built-in systems of the tail-sitter loop (docs/design.md sections 1 and 10), by name, and system files.
 
 ``closed-loop`` is reference -> controller -> allocator -> plant -> back; ``closed-loop-ideal`` the labelled
 diagnostic without the allocator; ``open-loop`` the plant alone. :func:`load` takes one of these names or a
 JSON system file (:mod:`cosim.core.system`), which may name a built-in and the optional components of
-DESIGN 10 (:mod:`cosim.loop.disturbances`) that :func:`insert` wires in around the plant.
+docs/design.md section 10 (:mod:`cosim.loop.disturbances`) that :func:`insert` wires in around the plant.
 """
 
 from __future__ import annotations
@@ -56,10 +56,10 @@ def links(
 
 
 def closed_loop(disturbances: Disturbances = NO_DISTURBANCES) -> System:
-    """The default loop of DESIGN.md section 1: reference -> controller -> allocator -> plant -> back.
+    """The default loop of docs/design.md section 1: reference -> controller -> allocator -> plant -> back.
 
     Every link joins ports of the same name, as the models declare them (``fmus/*/ports.py``). With
-    ``disturbances`` on, their components are wired in (:func:`with_disturbances`, DESIGN 10).
+    ``disturbances`` on, their components are wired in (:func:`with_disturbances`, docs/design.md section 10).
     """
     connections = [
         *links("reference", REFERENCE, "controller", CONTROLLER),
@@ -99,11 +99,11 @@ def open_loop() -> System:
 BUILTIN = {"closed-loop": closed_loop, "closed-loop-ideal": closed_loop_ideal, "open-loop": open_loop}
 
 
-# ------------------------------------------------------------------ optional components (DESIGN 10)
+# ------------------------------------------------------------------ optional components (docs/design.md section 10)
 def insert(system: System, disturbances: Disturbances) -> System:
     """``system`` with the components of ``disturbances`` wired in around its plant, at their FMUs' defaults.
 
-    DESIGN 10's loop: wind -> plant -> sensors -> controller -> allocator -> motors -> plant.
+    docs/design.md section 10's loop: wind -> plant -> sensors -> controller -> allocator -> motors -> plant.
 
     - wind: ``wind.w_x, w_z -> plant.w_x, w_z``;
     - sensors: every link from a measured output of the plant (``x ... q``, to the controller and the

@@ -238,7 +238,7 @@ def report(
     if provenance is not None and stale_note(provenance):
         lines.append(f"**{stale_note(provenance)}** (provenance.json).")
     if any_run.disturbances.components:
-        lines.append(f"Disturbances (DESIGN 10, docs/disturbances.md): {any_run.disturbances.label()}.")
+        lines.append(f"Disturbances (docs/design.md section 10, docs/disturbances.md): {any_run.disturbances.label()}.")
     lines += ["", _step_line(scenario, any_run.step), ""]
     table_rows = {law.upper(): m for law, m in metrics.items()}
     lines.append(metrics_table(table_rows, paper_rows(scenario.section)))

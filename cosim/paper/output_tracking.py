@@ -32,8 +32,9 @@ OUTPUT_TRACKING_DEVIATIONS = (
         name="adaptive-sign-lyapunov",
         summary="(16) and (39) with a minus sign, as (8), (29), (40), instead of the printed plus",
         justification=(
-            "DESIGN 5.3: with e~' = A~ e~ + B~ dK~^T pi, only the minus sign cancels 2 e~^T P B~ dK~^T pi in dV/dt "
-            "(fmus/controller/output_laws.py); with the plus sign the cross term doubles. Reverted alone, the "
+            "docs/design.md section 5.3: with e~' = A~ e~ + B~ dK~^T pi, only the minus sign cancels "
+            "2 e~^T P B~ dK~^T pi in dV/dt (fmus/controller/output_laws.py); with the plus sign the cross term "
+            "doubles. Reverted alone, the "
             "bound is left at 0.392 s."
         ),
         literal={"controller.output_sign": "printed"},

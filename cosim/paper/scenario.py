@@ -1,6 +1,6 @@
 """Scenario, preset, deviation and diagnostic: how a paper scenario becomes parameter values.
 
-A scenario's ``literal`` preset is the paper read literally (every reading of DESIGN.md section 5 at its
+A scenario's ``literal`` preset is the paper read literally (every reading of docs/design.md section 5 at its
 literal value). Its ``reproduction`` preset applies a list of named :class:`Deviation`; each one says what it
 changes, why, and holds the parameter values of both readings, so that any one of them can be reverted alone
 (``--without NAME``) to show what it is needed for. A scenario may also have an ``extended`` preset: this

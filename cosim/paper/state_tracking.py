@@ -2,7 +2,7 @@
 
 The scenario runs the default closed loop (reference, controller, allocator,
 plant) with the paper's parameters, which are the FMUs' defaults. Its
-``literal`` preset is the paper read literally (every reading of DESIGN.md
+``literal`` preset is the paper read literally (every reading of docs/design.md
 section 5 at its literal value). Its ``reproduction`` preset applies a list of
 named :class:`Deviation`; each one says what it changes, why, and holds the
 parameter values of both readings, so that any one of them can be reverted
@@ -25,9 +25,9 @@ STATE_TRACKING_DEVIATIONS = (
         name="k-hat0-nominal",
         summary="adaptive gains start at their nominal values (matching gains and the estimated Theta), not 0",
         justification=(
-            "Sec V.A gives no K_hat(t0) (DESIGN 5.8). With K_hat(t0) = 0 nothing holds the weight at t0 and (58) "
-            "falls to atan2(0, 0) = 0: the vehicle sags 2.4 m below its start before it climbs. The nominal "
-            "gains use only what the controller knows (m, I_y, Table 1's estimated coefficients)."
+            "Sec V.A gives no K_hat(t0) (docs/design.md section 5.8). With K_hat(t0) = 0 nothing holds the weight "
+            "at t0 and (58) falls to atan2(0, 0) = 0: the vehicle sags 2.4 m below its start before it climbs. "
+            "The nominal gains use only what the controller knows (m, I_y, Table 1's estimated coefficients)."
         ),
         literal={"controller.K_hat0_scale": 0.0},
         value={"controller.K_hat0_scale": 1.0},
@@ -47,7 +47,8 @@ STATE_TRACKING_DEVIATIONS = (
         name="q-transient-small",
         summary="Q = Q_transient = 0.01 I instead of I (equivalently, Gamma / 100 in the PP laws)",
         justification=(
-            "Q and Q_transient are not given (DESIGN 5.8); the rate of (29)/(30) scales with P_transient. "
+            "Q and Q_transient are not given (docs/design.md section 5.8); the rate of (29)/(30) scales with "
+            "P_transient. "
             "pi_outer carries x (up to 110 m) and r = K_P x_user, so with I the outer gains grow with x^2 along "
             "the flight until the barrier is reached. Q has no effect on MRAC-PP; it is set for classical MRAC."
         ),

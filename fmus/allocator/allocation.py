@@ -42,7 +42,7 @@ Consequences of the literal equations (tested):
 - cases 4 and 5 realise ``l (T_lower - T_upper) = +|M_y|`` (4) or ``-|M_y|`` (5),
   i.e. the magnitude of ``M_y`` with the sign of the attitude error, and only
   ``|M_y|/l`` of total thrust, although the text after (64) says that the
-  required thrust force is still realised (DESIGN.md 5 item 12).
+  required thrust force is still realised (docs/design.md section 5.12).
 
 The option ``large_error_thrust = "full"`` is the reading of that text: in
 cases 4 and 5 the total thrust ``T_hat`` is kept and the moment ``|M_y|`` is

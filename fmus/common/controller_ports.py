@@ -1,4 +1,4 @@
-"""The inputs every controller of the tail-sitter loop reads (DESIGN section 1).
+"""The inputs every controller of the tail-sitter loop reads (docs/design.md section 1).
 
 ``MRACController`` and ``PDController`` declare the same inputs, so the master and an SSP take either;
 an FMU ships ``fmus/common`` beside its own folder, which is why the declaration lives here.

@@ -1,4 +1,4 @@
-"""The state-tracking laws with the tail-sitter's block structure (DESIGN 5.1, 5.2).
+"""The state-tracking laws with the tail-sitter's block structure (docs/design.md sections 5.1 and 5.2).
 
 K_hat = blockdiag(K_inner, K_outer): the inner law has pi_inner = [theta, thetadot, r_1, -Phi_inner] (5) and
 one input, the outer law pi_outer = [x, z, xdot, zdot, r_2, r_3, -Phi_outer] (11) and two inputs, with

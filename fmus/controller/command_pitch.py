@@ -10,7 +10,7 @@ With dZ = F_Z - m g the five branches of (58), as printed, are
 
 (58) covers no branch for F_X > eps_X and -eps_Z < dZ <= eps_Z. Every covered non-hover branch gives
 atan2(|F_Z|, F_X) (in branch 1 F_Z > m g > 0, so |F_Z| = F_Z), so the uncovered case (branch 0 here) uses
-atan2(|F_Z|, F_X) too (DESIGN 5.6). Branches 2 and 3 overlap at dZ = -eps_Z with the same value.
+atan2(|F_Z|, F_X) too (docs/design.md section 5.6). Branches 2 and 3 overlap at dZ = -eps_Z with the same value.
 
 A signed zero F_X = -0.0 would turn atan2(0, -0.0) into pi; F_X + 0.0 normalizes it to +0.0, so the
 vehicle at rest with no thrust (F_X = F_Z = 0, branch 4) gets atan2(0, 0) = 0 whatever the sign of the zero.

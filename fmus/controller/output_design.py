@@ -3,7 +3,8 @@
 - augmented system (12): A~ = [[0, C_p], [0, A_p]], B~ = [D_p; B_p], C~ = [0, C_p], B~_ref = [-I; 0];
 - Riccati equation (11) for P_LQR, the baseline gain K_LQR = R^-1 B~^T P_LQR, A~_ref = A~ - B~ K_LQR;
 - Lyapunov equations (17) for P_y and (37) for P~_transient;
-- matching condition (36) by least squares (no exact solution exists for the paper's matrices, DESIGN 2);
+- matching condition (36) by least squares (no exact solution exists for the paper's matrices,
+  docs/design.md section 2);
 - M~ from the LMI (33): shipped for the published designs, else solved (:mod:`.lmi`); or from parameters;
   verified in every case;
 - every solved matrix of a published design replaced by its shipped bits when it is that matrix up to
@@ -172,7 +173,7 @@ def build_output_design(
     Thm II.2 ("mrac-output"): D_p != 0, R, Q_LQR, Q_y > 0, Gamma~ > 0, (11) with a stabilizing solution.
     Thm III.2 ("mrac-pp-output"), in addition: A~_transient Hurwitz, Q~_transient > 0, Gamma~_g > 0, M~
     symmetric positive definite with (33), Re lambda_max(A~_transient) < Re lambda_min(A~_ref), kappa > 0,
-    K~_g(t0) != 0 and != K~_e. (36) is solved by least squares and its residual reported (DESIGN 2).
+    K~_g(t0) != 0 and != K~_e. (36) is solved by least squares and its residual reported (docs/design.md section 2).
     e~(t0) in the constraint set (32) is checked when the initial state is known.
     """
     c = p.common

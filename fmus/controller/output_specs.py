@@ -3,7 +3,7 @@ Simulation Parameters", with the paper's values as defaults.
 
 Augmented state x = [e_y,I; x_p] in R^9 (12): e_y,I = integral of y - y_cmd for y = [theta, x_A, z_A],
 then x_p = [theta, thetadot, x_A, z_A, xdot_A, zdot_A]. The regressor pi_tracking (15) has m + N = 3 + 7 = 10
-entries (DESIGN 2), hence the 10 diagonal entries of Gamma~.
+entries (docs/design.md section 2), hence the 10 diagonal entries of Gamma~.
 
 Gamma~_g is printed as diag(10^-5, 5^-4, 5^-4, 5, 0.5, 5, 8, 0.5, 0.5) 10^5; 5^-4 is read as printed
 (5^-4 10^5 = 160), not as 5 10^-4.

@@ -1,6 +1,6 @@
 """The state-tracking controller without FMI: classical MRAC (Thm II.1) and MRAC-PP (Thm III.1).
 
-Order of evaluation at a communication point t_k (DESIGN 5.1): outer law -> (55), (56) -> (58) ->
+Order of evaluation at a communication point t_k (docs/design.md section 5.1): outer law -> (55), (56) -> (58) ->
 r_1 = K_P,inner theta_cmd -> inner law -> (60).
 
 Internal states: x_ref (3), e_ref,transient (31) and the adaptive gains K_inner, K_outer, K_g. Over

@@ -1,7 +1,7 @@
 """Complete the modelDescription.xml that pythonfmu writes.
 
 pythonfmu 0.7 writes no units, no InitialUnknowns and no output dependencies
-(DESIGN.md section 3), so ``fmpy validate`` fails on it and a host cannot
+(docs/design.md section 3), so ``fmpy validate`` fails on it and a host cannot
 order direct-feedthrough FMUs. This module adds, from the model's port
 declarations (:mod:`fmus.common.ports`):
 

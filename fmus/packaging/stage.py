@@ -1,7 +1,7 @@
 """Stage an FMU's Python sources under names no other FMU ships.
 
 pythonfmu runs every FMU of a process in one interpreter with one
-``sys.modules`` (DESIGN.md section 3): two FMUs that ship a module of the same
+``sys.modules`` (docs/design.md section 3): two FMUs that ship a module of the same
 name break each other. So each FMU ships the model folder and ``fmus/common``
 inside a top-level package named after the model *and a hash of the shipped
 sources*: ``ts_plant_1a2b3c4d5e``. Two builds of different code can never

@@ -1,6 +1,6 @@
 """A plain PD controller for the quad-biplane's longitudinal loop. Pure maths, no FMI.
 
-Outer loop (position), with Z down as in the plant (DESIGN.md section 1)::
+Outer loop (position), with Z down as in the plant (docs/design.md section 1)::
 
     a_x = sat(ax_user + K_P_x (x_user - x) + K_D_x (vx_user - vx), a_max)
     a_z = sat(az_user + K_P_z (z_user - z) + K_D_z (vz_user - vz), a_max)

@@ -16,13 +16,13 @@ The equations are implemented exactly as printed in the paper:
   coefficients linear in alpha, (51)-(53);
 - ``alpha = atan2(zdot, xdot)`` and ``gamma = theta - alpha`` (text after (45)).
 
-Wind (DESIGN.md 10): the paper's ``v`` is the velocity relative to the freestream, so with an
+Wind (docs/design.md section 10): the paper's ``v`` is the velocity relative to the freestream, so with an
 inertial wind ``(w_x, w_z)`` (Z down) the aerodynamics (alpha, gamma, L, D, M_a) use the airspeed
 ``[xdot - w_x, zdot - w_z]``, formed in one place (:func:`airspeed`), while the kinematics keep the
 ground velocity. With no wind (the default ``w_x = w_z = 0``) every number is the still-air one to the
 bit (``v - 0.0 == v``).
 
-Two properties of the paper's ``alpha`` are kept on purpose (DESIGN.md 1, 13):
+Two properties of the paper's ``alpha`` are kept on purpose (docs/design.md sections 1 and 13):
 
 - at zero speed ``alpha = atan2(0, 0) = 0`` and every aerodynamic term vanishes
   (``|v|^2 = 0``). Signed zeros are normalised first (``-0.0 -> +0.0``), so
@@ -145,7 +145,10 @@ def angle_of_attack(vx: float, vz: float) -> float:
 
 
 def airspeed(vx: float, vz: float, w_x: float, w_z: float) -> tuple[float, float]:
-    """The velocity relative to the air, ``[xdot - w_x, zdot - w_z]``: the paper's v in a wind (DESIGN.md 10)."""
+    """The velocity relative to the air, ``[xdot - w_x, zdot - w_z]``: the paper's v in a wind.
+
+    docs/design.md section 10.
+    """
     return vx - w_x, vz - w_z
 
 
@@ -184,8 +187,8 @@ def float_rhs(
     With the thrust sum ``thrust`` held, F_X = thrust cos(theta) and F_Z = thrust sin(theta) follow the pitch
     ((44), (45)); with ``thrust = None`` the forces ``f_x``, ``f_z`` (F_Z > 0 up) are held as given. ``m_y``
     is the pitch moment of the thrust (47). The aerodynamics see the airspeed in the held ``wind``
-    (:func:`airspeed`, DESIGN 10), the kinematics the ground velocity. The parameters are read once, into
-    locals of the closure.
+    (:func:`airspeed`, docs/design.md section 10), the kinematics the ground velocity. The parameters are
+    read once, into locals of the closure.
     """
     half_rho, S, l, m, I_y, weight, C_l0, C_la, C_d0, C_da, C_m0, C_ma = p.constants
     w_x, w_z = float(wind[0]), float(wind[1])

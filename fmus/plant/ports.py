@@ -17,7 +17,7 @@ INPUTS: tuple[Port, ...] = (
     real_input("F_X", "N", "Diagnostic: horizontal force, used only if actuation = 'direct-forces'"),
     real_input("F_Z", "N", "Diagnostic: vertical force (> 0 up), used only if actuation = 'direct-forces'"),
     real_input("M_y", "N.m", "Diagnostic: pitch moment, used only if actuation = 'direct-forces'"),
-    real_input("w_x", "m/s", "Wind along inertial X, held over the step: the aerodynamics use xdot - w_x (DESIGN 10)"),
+    real_input("w_x", "m/s", "Wind along inertial X, held over the step: the aerodynamics use xdot - w_x"),
     real_input("w_z", "m/s", "Wind along inertial Z (down), held over the step: the aerodynamics use zdot - w_z"),
 )
 

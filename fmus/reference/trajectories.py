@@ -5,7 +5,7 @@ m, m/s, m/s2; Z points down, so altitude is ``-z``).
 
 - ``"state-tracking"``: (65) of Sec V.A as printed. ``x_user = 4.9 t`` on
   ``[2.5, 25)`` jumps from 0 to 12.25 m at ``t = 2.5`` s and from 122.5 to
-  110 m at ``t = 25`` s (DESIGN.md 5 item 11).
+  110 m at ``t = 25`` s (docs/design.md section 5.11).
 - ``"state-tracking-continuous"``: a reading of (65), not the paper:
   ``x_user = min(4.9 (t - 2.5), 110)`` for ``t >= 2.5`` (0 before), which
   reaches 110 m at ``t = 2.5 + 110/4.9 = 24.949 s``; ``z_user`` as (65).

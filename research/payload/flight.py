@@ -1,7 +1,8 @@
 """One Sec. V.A flight in this process, without the kernel: reference (65) C1 -> controller -> (62)-(64) -> plant.
 
-The loop the kernel runs (Gauss-Seidel, DESIGN.md 1) written out, so that a study can record what the kernel
-does not (the adaptive gains, x_ref and e_tr at chosen times) and swap the controller class. At each t_k = k h:
+The loop the kernel runs (Gauss-Seidel, docs/design.md section 1) written out, so that a study can record
+what the kernel does not (the adaptive gains, x_ref and e_tr at chosen times) and swap the controller class. At
+each t_k = k h:
 the reference and the plant's state at t_k, the controller's outputs, the allocation, then the plant and the
 controller advance over [t_k, t_k + h]. ``check_against_kernel`` compares it with ``cosim.runner`` on the
 in-process engine (they agree to 1e-15: theta, x, z, e^T M e over 3 s).
