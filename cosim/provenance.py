@@ -139,6 +139,35 @@ def stale_components(files: Mapping[str, Path]) -> list[dict[str, str]]:
     return out
 
 
+def builds_needed(
+    fmu_dir: Path | str, filenames: Iterable[str], force: bool = False, allow_stale: bool = False
+) -> tuple[list[str], list[str]]:
+    """(missing, stale): the catalogued models among ``filenames`` (``QuadBiplane.fmu``, ...) to build into
+    ``fmu_dir``: those without a file there (every one if ``force``), and those whose file's build hash is not the
+    installed sources' (none if ``allow_stale``), with one line on stderr each. A file without a build hash is
+    not this project's FMU and is left as it is."""
+    from fmus.packaging.catalog import CATALOG
+
+    known = {f"{s.model_identifier}.fmu": s.model_identifier for s in CATALOG}
+    named = [known[f] for f in dict.fromkeys(filenames) if f in known]
+    missing = [m for m in named if force or not (Path(fmu_dir) / f"{m}.fmu").exists()]
+    stale: list[str] = []
+    if not allow_stale:
+        sources = source_hashes()
+        for model in (m for m in named if m not in missing):
+            path = Path(fmu_dir) / f"{model}.fmu"
+            built = fmu_build_hash(path)
+            if built is not None and built != sources[model]:
+                print(
+                    f"rebuilding stale {path}: built from sources {built}, the installed sources are {sources[model]}",
+                    file=sys.stderr,
+                )
+                stale.append(model)
+    if missing:
+        print(f"building {', '.join(missing)} into {fmu_dir}", file=sys.stderr)
+    return missing, stale
+
+
 def record(fmus: Mapping[str, Path] | None = None, *, stale_allowed: bool = False) -> dict[str, object]:
     """The provenance of a result: project version, commit, code digest, package versions, FMU build hashes.
 
@@ -178,6 +207,7 @@ def run_record(files: Mapping[str, Path], engine: str, *, stale_allowed: bool = 
 
 __all__ = [
     "PACKAGES",
+    "builds_needed",
     "code_digest",
     "fmu_build_hash",
     "git_state",

@@ -316,7 +316,7 @@ def test_campaign_json_records_provenance_and_a_stale_fmu_is_rebuilt(
     err = capsys.readouterr().err
     sources = source_hashes()
     assert (
-        f"rebuilding QuadBiplane: {fmus / 'QuadBiplane.fmu'} was built from sources 0123456789, "
+        f"rebuilding stale {fmus / 'QuadBiplane.fmu'}: built from sources 0123456789, "
         f"the installed sources are {sources['QuadBiplane']}\n"
     ) in err
     assert fmu_build_hash(fmus / "QuadBiplane.fmu") == sources["QuadBiplane"]

@@ -33,7 +33,7 @@ from typing import Any
 from .cli import WORKER_TIMEOUT
 from .collect import CampaignRun, Watch, collect
 from .guard import worker_identity, worker_refusal
-from .kernel import TailsitterError, fmu_build_hash, record, source_hashes
+from .kernel import TailsitterError, builds_needed, record
 from .sampling import NOMINAL_ID, draw_samples, nominal_values
 from .spec import CampaignSpec
 from .store import CampaignStore, task_filename
@@ -78,7 +78,6 @@ def fmu_bytes(tasks: list[Task], fmu_dir: Path) -> dict[str, bytes]:
     than the installed ones (the build hash in their modelDescription), are built there first, so the workers run
     the client's models."""
     from fmus.packaging import build_all
-    from fmus.packaging.catalog import CATALOG
 
     from .tasks import prepare_run
 
@@ -88,22 +87,7 @@ def fmu_bytes(tasks: list[Task], fmu_dir: Path) -> dict[str, bytes]:
         names |= set(
             prepare_run(t.scenario, t.preset, law, {}, t.stop_time, t.step, t.disturbances).system.components.values()
         )
-    known = {f"{s.model_identifier}.fmu": s.model_identifier for s in CATALOG}
-    sources = source_hashes()
-    missing, stale = [], []
-    for name in sorted(n for n in names if n in known):
-        model, path = known[name], fmu_dir / name
-        if not path.exists():
-            missing.append(model)
-        elif (built := fmu_build_hash(path)) != sources[model]:
-            print(
-                f"rebuilding {model}: {path} was built from sources {built or 'unknown'}, "
-                f"the installed sources are {sources[model]}",
-                file=sys.stderr,
-            )
-            stale.append(model)
-    if missing:
-        print(f"building {', '.join(missing)} into {fmu_dir}", file=sys.stderr)
+    missing, stale = builds_needed(fmu_dir, sorted(names))
     if missing or stale:
         build_all(fmu_dir, missing + stale)
     return {n: (fmu_dir / n).read_bytes() for n in sorted(names)}

@@ -19,13 +19,14 @@ from ..loop.systems import closed_loop
 from ..paper.metrics import l2_norm
 from ..paper.plotting import DEG, new_figure, save
 from ..paper.scenario import PRESETS
-from ..provenance import code_digest, fmu_build_hash, package_versions, record, source_hashes
+from ..provenance import builds_needed, code_digest, fmu_build_hash, package_versions, record, source_hashes
 
 #: The keys of a campaign's ``disturbances`` table (the optional components' names).
 DISTURBANCE_KEYS = tuple(DISTURBANCE_COMPONENTS)
 
 __all__ = [
     "DEG",
+    "builds_needed",
     "DISTURBANCE_KEYS",
     "Disturbances",
     "WIND_MODES",

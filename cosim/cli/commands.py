@@ -292,25 +292,8 @@ def _build_missing(system, fmu_dir: Path, allow_stale: bool = False, force: bool
     inprocess`` does: it is rebuilt, one line on stderr each, unless ``allow_stale`` (the results say so).
     A file without a build hash is not this project's FMU and is left as it is.
     """
-    from fmus.packaging import CATALOG
+    from ..provenance import builds_needed
 
-    from ..provenance import fmu_build_hash, source_hashes
-
-    known = {f"{s.model_identifier}.fmu": s.model_identifier for s in CATALOG}
-    named = [known[f] for f in dict.fromkeys(system.components.values()) if f in known]
-    fresh = [m for m in named if force or not (fmu_dir / f"{m}.fmu").exists()]
-    stale = []
-    if not allow_stale:
-        sources = source_hashes()
-        for model in (m for m in named if m not in fresh):
-            path, built = fmu_dir / f"{model}.fmu", fmu_build_hash(fmu_dir / f"{model}.fmu")
-            if built is not None and built != sources[model]:
-                print(
-                    f"rebuilding stale {path}: built from sources {built}, the installed sources are {sources[model]}",
-                    file=sys.stderr,
-                )
-                stale.append(model)
-    if fresh:
-        print(f"building {', '.join(fresh)} into {fmu_dir}", file=sys.stderr)
-    if fresh or stale:
-        _build_all(fmu_dir, fresh + stale)
+    missing, stale = builds_needed(fmu_dir, system.components.values(), force=force, allow_stale=allow_stale)
+    if missing or stale:
+        _build_all(fmu_dir, missing + stale)
