@@ -12,11 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from cosim import runner
+from cosim import compare, runner
 from cosim.core.errors import TailsitterError
 from cosim.core.results import Results
 from cosim.core.stops import StopCause
-from cosim.paper import compare
 from cosim.paper.claims import output_tracking_claims, state_tracking_claims
 
 CLI = [sys.executable, "-m", "cosim.cli", "compare", "--engine", "inprocess"]

@@ -278,7 +278,7 @@ def test_a_touchdown_overshoot_is_not_a_flight_into_the_ground():
 
 
 def test_the_below_ground_claim_is_decided_from_the_flights_that_exist():
-    from cosim.paper.compare import state_tracking_claims
+    from cosim.compare import state_tracking_claims
 
     pp = {"completed": True, "below_ground_in_flight": False, "depth_below_ground": 0.0013, "min_altitude": -0.0013}
     diverged = {"completed": False, "final_time": 0.42, "below_ground_in_flight": False, "depth_below_ground": 0.0}

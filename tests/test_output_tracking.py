@@ -13,9 +13,8 @@ import numpy as np
 import pytest
 from conftest import scenario_run
 
+from cosim import compare, runner
 from cosim import paper as scenarios
-from cosim import runner
-from cosim.paper import compare
 from cosim.paper.metrics import compute_metrics
 
 SCENARIO = scenarios.get("output-tracking")

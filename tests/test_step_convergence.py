@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 from cosim import paper, runner
+from cosim.compare import report
 from cosim.paper import figures
-from cosim.paper.compare import report
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "step-convergence.md"

@@ -22,6 +22,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from .. import runner
+from .cases import case_runners
 from .peers import Outcome, timed
 
 #: The loops the benchmark times, by key: :func:`cosim.runner.prepare` arguments (stop time: the run's default).
@@ -43,8 +44,6 @@ def loop_run(key: str, stop_time: float | None = None) -> runner.Run:
 
 def child_case(key: str, case: str, stop: float, fmu_dir: Path, ssp: Path, tmp: Path) -> dict:
     """In the child: one timed run of ``case`` on loop ``key``; its outcome and wall time."""
-    from .suite import case_runners
-
     run = loop_run(key, stop)
     runners = case_runners(run.system, fmu_dir, ssp, run.stop_time, run.step, tmp)
     return asdict(timed(runners[case]))

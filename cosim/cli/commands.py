@@ -114,9 +114,8 @@ def _exit_status(stop, out: Path) -> int:  # noqa: ANN001 - a StopCause
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    from .. import compare, runner
     from .. import paper as scenarios
-    from .. import runner
-    from ..paper import compare
 
     sc = scenarios.get(args.scenario)
     sets = assignments(args.set, "--set", "plant.m=2.5")
@@ -169,10 +168,9 @@ def _run_laws(args: argparse.Namespace, runs: dict, fmu_dir: Path, max_abs: dict
     from the first run to the last, so that it never lands inside a model's code) ends the run under way, kept
     as its partial results, and the laws after it are recorded as not run.
     """
-    from .. import runner
+    from .. import compare, runner
     from ..core.results import ResultsWriteError
     from ..core.stops import catch_sigint, restore_sigint
-    from ..paper import compare
 
     records: dict[str, dict] = {}
     results = {}

@@ -20,11 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.errors import TailsitterError
-from ..core.results import Results, ResultsWriteError
-from ..core.stops import StopCause
-from ..runner import Run, figure_note, run_metrics, scenario_figures, stale_note
-from .claims import (
+from .core.errors import TailsitterError
+from .core.results import Results, ResultsWriteError
+from .core.stops import StopCause
+from .paper.claims import (
     OUTPUT_TRACKING_CLAIMS,
     STATE_TRACKING_CLAIMS,
     Claim,
@@ -32,8 +31,9 @@ from .claims import (
     span,
     state_tracking_claims,
 )
-from .metrics import PAPER_NUMBERS, metrics_table
-from .scenario import Scenario
+from .paper.metrics import PAPER_NUMBERS, metrics_table
+from .paper.scenario import Scenario
+from .runner import Run, figure_note, run_metrics, scenario_figures, stale_note
 
 __all__ = [
     "OUTPUT_TRACKING_CLAIMS",
