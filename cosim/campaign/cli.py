@@ -9,9 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-#: Seconds a campaign waits with no worker (to join, or after the last one left) before it stops: a Dask client
-#: would wait for one forever, in silence. Here, not in :mod:`.execute`, so that the parser stays light.
-WORKER_TIMEOUT = 60.0
+from .defaults import WORKER_TIMEOUT
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:

@@ -30,8 +30,8 @@ from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
-from .cli import WORKER_TIMEOUT
 from .collect import CampaignRun, Watch, collect
+from .defaults import WORKER_TIMEOUT
 from .guard import worker_identity, worker_refusal
 from .kernel import TailsitterError, builds_needed, record
 from .sampling import NOMINAL_ID, draw_samples, nominal_values

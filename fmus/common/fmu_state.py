@@ -21,6 +21,7 @@ import dataclasses
 import gc
 import math
 import weakref
+from collections.abc import Callable
 from typing import Any
 
 from pythonfmu.enums import Fmi2Status
@@ -57,6 +58,12 @@ def _identical(a: Any, b: Any) -> bool:
     if type(a) is not type(b) or a != b:
         return False
     return not isinstance(a, float) or math.copysign(1.0, a) == math.copysign(1.0, b)
+
+
+def undeclared(hook: Callable[..., object]) -> Callable[..., object]:
+    """Mark the adapter's default ``model_state`` (a model that declares no state: its attributes, copied)."""
+    hook.undeclared = True  # type: ignore[attr-defined]
+    return hook
 
 
 class FmuStateMixin:
@@ -138,18 +145,12 @@ class FmuStateMixin:
         if model is None:
             return None
         template = self.model_state()
-        if type(self).model_state is not FmuStateMixin._default_model_state():
+        if not getattr(type(self).model_state, "undeclared", False):
             state_format.check_shape(model, template)  # a declared state: plain data of fixed structure
             return model
         if not (isinstance(model, dict) and isinstance(template, dict) and set(model) == set(template)):
             raise StateFormatError(f"model: expected the attributes {sorted(template or ())}")
         return state_format.materialize(model, template, BUILD)
-
-    @staticmethod
-    def _default_model_state() -> Any:
-        from .slave import PortSlave  # the default hook (a model that declares no state)
-
-        return PortSlave.model_state
 
     @classmethod
     def _fmu_state_to_bytes(cls, state: SavedState) -> bytes:

@@ -50,7 +50,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from .fmu_state import FmuStateMixin
+from .fmu_state import FmuStateMixin, undeclared
 from .ports import INPUT, OUTPUT, PARAMETER, Port, Value
 
 #: Magnitude beyond which a failed step names an input or output as a suspect (:meth:`PortSlave._suspects`).
@@ -162,6 +162,7 @@ class PortSlave(FmuStateMixin, Fmi2Slave):
     def advance(self, t: float, h: float) -> None:
         """Advance the internal state from ``t`` to ``t + h`` with the inputs held."""
 
+    @undeclared
     def model_state(self) -> object:
         """The model's evolving state, for FMU state: new plain numbers and lists; None for a stateless model.
 
