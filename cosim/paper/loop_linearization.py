@@ -19,6 +19,7 @@ of (62)-(64)), so it is meaningful where w stays inside one branch over the diff
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,16 +80,21 @@ class FrozenLoop:
         return dw
 
     def jacobian(self, w: np.ndarray, rel: float = 1e-7) -> np.ndarray:
-        """df/dw at w by central differences (step rel * max(1, |w_i|))."""
-        w = np.asarray(w, float)
-        J = np.empty((9, 9))
-        for i in range(9):
-            d = rel * max(1.0, abs(float(w[i])))
-            wp, wm = w.copy(), w.copy()
-            wp[i] += d
-            wm[i] -= d
-            J[:, i] = (self.field(wp) - self.field(wm)) / (2.0 * d)
-        return J
+        """df/dw at w (:func:`central_jacobian` of :meth:`field`)."""
+        return central_jacobian(self.field, w, rel)
+
+
+def central_jacobian(field: Callable[[np.ndarray], np.ndarray], w: np.ndarray, rel: float = 1e-7) -> np.ndarray:
+    """d field / dw at w by central differences, the step of entry i rel * max(1, |w_i|)."""
+    w = np.asarray(w, float)
+    J = np.empty((len(w), len(w)))
+    for i in range(len(w)):
+        d = rel * max(1.0, abs(float(w[i])))
+        wp, wm = w.copy(), w.copy()
+        wp[i] += d
+        wm[i] -= d
+        J[:, i] = (field(wp) - field(wm)) / (2.0 * d)
+    return J
 
 
 def spectrum(J: np.ndarray) -> np.ndarray:

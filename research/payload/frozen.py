@@ -25,6 +25,7 @@ import sys
 import numpy as np
 from flight import HERE, THETA_MAX, preset_values
 
+from cosim.paper.loop_linearization import central_jacobian
 from fmus.allocator.allocation import MOMENT_ONLY, allocate
 from fmus.controller.parameters import ControllerParams
 from fmus.controller.state_tracking import StateTrackingController
@@ -71,16 +72,8 @@ class FrozenLoop:
         return dw
 
     def jacobian(self, w: np.ndarray, rel: float = 1e-7) -> np.ndarray:
-        """df/dw at w by central differences (step rel * max(1, |w_i|))."""
-        w = np.asarray(w, float)
-        J = np.empty((12, 12))
-        for i in range(12):
-            d = rel * max(1.0, abs(float(w[i])))
-            wp, wm = w.copy(), w.copy()
-            wp[i] += d
-            wm[i] -= d
-            J[:, i] = (self.field(wp) - self.field(wm)) / (2.0 * d)
-        return J
+        """df/dw at w (:func:`cosim.paper.loop_linearization.central_jacobian` of :meth:`field`)."""
+        return central_jacobian(self.field, w, rel)
 
 
 def _replace(p: ControllerParams, **changes: float) -> ControllerParams:
