@@ -13,7 +13,6 @@ from __future__ import annotations
 import hashlib
 import os
 import re
-import signal
 import subprocess
 import sys
 import tempfile
@@ -24,6 +23,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from processes import kill_group
 from test_campaign_provenance import _Client, _Future
 from test_campaign_run import SPEC, _dask, _free_port, _spec_file
 
@@ -336,13 +336,7 @@ class _Cluster:
                 time.sleep(0.1)
         return threads
 
-    @staticmethod
-    def kill(proc: subprocess.Popen) -> None:
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)  # the worker and its nanny, or the scheduler
-        except ProcessLookupError:
-            pass
-        proc.wait()
+    kill = staticmethod(kill_group)
 
     def stop(self) -> None:
         for p in [*self.workers, self.scheduler]:

@@ -13,7 +13,6 @@ import math
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import zipfile
@@ -23,6 +22,7 @@ from pathlib import Path
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+from processes import kill_group
 from test_campaign_run import N_TASKS, SPEC, _free_port, _spec_file
 
 from cosim.campaign import execute
@@ -93,11 +93,7 @@ def cluster(changed_tree: Path, tmp_path_factory: pytest.TempPathFactory) -> Ite
         yield address, next(a for a, d in digests.items() if d == code_digest(changed_tree))
     finally:
         for p in reversed(procs):
-            try:
-                os.killpg(p.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            p.wait()
+            kill_group(p)
 
 
 def _row(row: dict, *drop: str) -> dict:

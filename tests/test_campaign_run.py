@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from processes import kill_group
 
 from cosim import runner
 from cosim.campaign.execute import build_tasks, run_campaign
@@ -203,11 +204,7 @@ def test_real_scheduler_two_workers_one_killed_then_the_fmus(
         pd.testing.assert_frame_equal(rows, same.reset_index(drop=True), check_exact=True)
     finally:
         for p in reversed(procs):
-            try:
-                os.killpg(p.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            p.wait()
+            kill_group(p)
 
 
 def test_samples_equal_to_the_nominal_give_the_nominal_metrics(tmp_path: Path) -> None:
