@@ -103,19 +103,6 @@ def fmu_build_hash(path: Path | str) -> str | None:
     return m.group(1) if m else None
 
 
-def stale_fmus(paths: Mapping[str, Path]) -> list[str]:
-    """One line per project FMU in ``paths`` (model identifier -> file) whose build hash differs from the sources."""
-    sources = source_hashes()
-    lines = []
-    for model, path in sorted(paths.items()):
-        if model not in sources or not Path(path).exists():
-            continue
-        built = fmu_build_hash(path)
-        if built != sources[model]:
-            lines.append(f"{path}: built from sources {built or 'unknown'}, the installed sources are {sources[model]}")
-    return lines
-
-
 def stale_components(files: Mapping[str, Path]) -> list[dict[str, str]]:
     """The project FMUs among ``files`` (component -> FMU file) built from other sources than the installed ones.
 
@@ -217,5 +204,4 @@ __all__ = [
     "run_record",
     "source_hashes",
     "stale_components",
-    "stale_fmus",
 ]
