@@ -365,8 +365,9 @@ def test_random_and_mutated_blobs_never_make_the_fmu_fail_worse_than_fmi2_error(
         d.fmu.freeFMUstate(state)
     else:
         assert [level for level, _ in d.log] == ["error"], d.log
-    if len(statuses) == 2 and statuses[1] == 3:
-        assert [level for level, _ in d.log] == ["error"], d.log
+    if len(statuses) == 2 and statuses[1] == 3:  # refused when set: said as errors, the state kept
+        assert {level for level, _ in d.log} == {"error"}, d.log
+        assert any(text.endswith("the instance keeps its state") for _, text in d.log), d.log
     if kind in ("random", "cut") and hostile != blob:  # refused, at deserialize or (other instances alive) at set
         assert 3 in statuses or hostile.strip() == blob.strip(), (hostile[:80], d.log)
     assert set(statuses) <= {0, 3}, (statuses, d.log)
