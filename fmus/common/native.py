@@ -1,0 +1,129 @@
+"""Load a model's hot module compiled ahead of time, or the same source as Python.
+
+A hot module is a leaf module ``<name>.py`` with a ``<name>.pxd`` beside it that gives Cython the C types of
+its functions and classes (Cython's pure-Python mode): the ``.py`` file is the definition, Cython compiles it
+unchanged into an extension module ``<name>.<EXT_SUFFIX>`` at install and at ``tailsitter build``
+(:mod:`fmus.packaging.native`), and a stamp ``<name>.<EXT_SUFFIX>.json`` beside the extension records the
+digest of the ``.py`` and ``.pxd`` it was built from.
+
+:func:`load` imports the extension when one for this interpreter is there, was built from the sources beside
+it and loads; otherwise it runs the ``.py`` file and logs why, once per module and process (logger
+``tailsitter.native``). ``TAILSITTER_NATIVE=0`` in the environment runs every hot module as Python (the tests
+run both ways and compare them to the bit). Import hot modules only through :func:`load`: a plain ``import``
+would take an extension built from other sources.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.machinery
+import importlib.util
+import json
+import logging
+import os
+import sys
+from pathlib import Path
+from types import ModuleType
+
+#: Environment variable: "0" runs every hot module as Python.
+ENV = "TAILSITTER_NATIVE"
+LOG = logging.getLogger("tailsitter.native")
+
+#: How each loaded hot module runs: "compiled", or why it runs as Python.
+STATUS: dict[str, str] = {}
+
+
+def source_digest(py: Path) -> str:
+    """sha256 of a hot module's ``.py`` and ``.pxd`` (what its extension must have been built from)."""
+    h = hashlib.sha256()
+    for path in (py, py.with_suffix(".pxd")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def extension_path(py: Path) -> Path | None:
+    """The extension module of this interpreter beside ``py`` (None if there is none)."""
+    for suffix in importlib.machinery.EXTENSION_SUFFIXES:
+        candidate = py.with_name(py.stem + suffix)
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def stamp_path(extension: Path) -> Path:
+    """The stamp beside an extension module: the digest of the sources it was built from."""
+    return extension.with_name(extension.name + ".json")
+
+
+def _exec(fullname: str, path: Path, loader: type | None = None) -> ModuleType:
+    if loader is None:
+        spec = importlib.util.spec_from_file_location(fullname, path)
+    else:
+        spec = importlib.util.spec_from_file_location(fullname, path, loader=loader(fullname, str(path)))
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[fullname] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[fullname]
+        raise
+    return module
+
+
+def _compiled(fullname: str, py: Path) -> tuple[ModuleType | None, str]:
+    """The extension of ``py`` if it may run, else (None, why not)."""
+    if os.environ.get(ENV, "1").strip() == "0":
+        return None, f"{ENV}=0"
+    extension = extension_path(py)
+    if extension is None:
+        tag = importlib.machinery.EXTENSION_SUFFIXES[0]
+        return None, f"no compiled module for this interpreter ({tag}) beside {py.name}"
+    try:
+        stamp = json.loads(stamp_path(extension).read_text())
+        built_from = stamp["source_sha256"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None, f"{extension.name} has no readable build stamp"
+    if built_from != source_digest(py):
+        return None, f"{extension.name} was built from other sources than {py.name} and {py.stem}.pxd"
+    try:
+        return _exec(fullname, extension, importlib.machinery.ExtensionFileLoader), "compiled"
+    except ImportError as exc:
+        return None, f"{extension.name} did not load: {exc}"
+
+
+def load(package: str, name: str) -> ModuleType:
+    """The hot module ``package.name``: compiled if it may run (see the module's docstring), else as Python.
+
+    Parameters
+    ----------
+    package:
+        The importing module's ``__package__``.
+    name:
+        The module's name in that package, e.g. ``"core"``.
+    """
+    fullname = f"{package}.{name}"
+    module = sys.modules.get(fullname)
+    if module is not None:
+        return module
+    folder = Path(importlib.import_module(package).__file__ or "").parent
+    py = folder / f"{name}.py"
+    module, status = _compiled(fullname, py)
+    if module is None:
+        module = _exec(fullname, py)
+        (LOG.info if status.startswith(ENV) else LOG.warning)("%s runs as Python: %s", fullname, status)
+    STATUS[fullname] = status
+    return module
+
+
+def load_python(package: str, name: str) -> ModuleType:
+    """A fresh copy of ``package.name`` run as Python, whatever is compiled (for tests comparing the two)."""
+    folder = Path(importlib.import_module(package).__file__ or "").parent
+    fullname = f"{package}.{name}__python"
+    sys.modules.pop(fullname, None)
+    return _exec(fullname, folder / f"{name}.py")
+
+
+def compiled(module: ModuleType) -> bool:
+    """True if ``module`` is an extension module (the compiled path)."""
+    return isinstance(getattr(module, "__loader__", None), importlib.machinery.ExtensionFileLoader)
