@@ -48,7 +48,7 @@ TRAJECTORY = {
 }
 #: What :func:`_position_errors` integrates: kept at every step while the trajectory's rows thin.
 POSITION_COLUMNS = ("plant.x", "plant.z", "reference.x_user", "reference.z_user")
-#: Metrics of :func:`cosim.metrics.compute_metrics` copied into the row.
+#: Metrics of :func:`cosim.paper.metrics.compute_metrics` copied into the row.
 ROW_METRICS = (
     "bound_ratio_max",
     "bound_violated",
