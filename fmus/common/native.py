@@ -21,6 +21,7 @@ import importlib.util
 import json
 import logging
 import os
+import re
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -33,10 +34,35 @@ LOG = logging.getLogger("tailsitter.native")
 STATUS: dict[str, str] = {}
 
 
+_CIMPORT = re.compile(r"^[ \t]*from[ \t]+([\w.]+)[ \t]+cimport[ \t]+([\w, \t]+)", re.MULTILINE)
+
+
+def cimported(pxd: Path) -> list[Path]:
+    """The ``.pxd`` files of the project's modules that ``pxd`` cimports (``from .core cimport T``, ``from . cimport
+    core``, or by the absolute name of a package it lies in), which the extension's C code depends on too."""
+    found = []
+    for module, names in _CIMPORT.findall(Path(pxd).read_text()):
+        if module.startswith("."):
+            base = pxd.parent
+            for _ in range(len(module) - len(module.lstrip(".")) - 1):
+                base = base.parent
+            parts = module.lstrip(".").split(".") if module.strip(".") else []
+            candidates = [base.joinpath(*parts).with_suffix(".pxd")] if parts else []
+            candidates += [base.joinpath(*parts, n.strip()).with_suffix(".pxd") for n in names.split(",") if n.strip()]
+        else:
+            top, *rest = module.split(".")
+            roots = [d for d in pxd.parents if d.name == top]
+            candidates = [roots[0].joinpath(*rest).with_suffix(".pxd")] if roots and rest else []
+        found += [c for c in candidates if c.is_file() and c != pxd]
+    return sorted(set(found))
+
+
 def source_digest(py: Path) -> str:
-    """sha256 of a hot module's ``.py`` and ``.pxd`` (what its extension must have been built from)."""
+    """sha256 of a hot module's ``.py`` and ``.pxd``, and of the project's ``.pxd`` files that one cimports (what its
+    extension must have been built from)."""
     h = hashlib.sha256()
-    for path in (py, py.with_suffix(".pxd")):
+    pxd = py.with_suffix(".pxd")
+    for path in (py, pxd, *cimported(pxd)):
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()
 
@@ -84,12 +110,18 @@ def _compiled(fullname: str, py: Path) -> tuple[ModuleType | None, str]:
         built_from = stamp["source_sha256"]
     except (OSError, ValueError, KeyError, TypeError):
         return None, f"{extension.name} has no readable build stamp"
-    if built_from != source_digest(py):
+    try:
+        digest = source_digest(py)
+    except OSError:
+        return None, f"{py.stem}.pxd is not beside {py.name}, so {extension.name} cannot be checked"
+    if built_from != digest:
         return None, f"{extension.name} was built from other sources than {py.name} and {py.stem}.pxd"
     try:
         return _exec(fullname, extension, importlib.machinery.ExtensionFileLoader), "compiled"
     except ImportError as exc:
         return None, f"{extension.name} did not load: {exc}"
+    except Exception as exc:  # noqa: BLE001 - its initialization failed (e.g. a cimported type's size changed)
+        return None, f"{extension.name} did not load: {type(exc).__name__}: {exc}"
 
 
 def load(package: str, name: str) -> ModuleType:
