@@ -24,8 +24,9 @@ ROOT = Path(__file__).resolve().parent.parent
 #: The packages whose versions can change a number, in the order they are reported.
 PACKAGES = ("numpy", "scipy", "fmpy", "pythonfmu", "cvxpy", "clarabel", "dask", "distributed", "pandas", "pyarrow")
 
-#: Files that make up the code: what :func:`code_digest` hashes under ``cosim/`` and ``fmus/``.
-CODE_SUFFIXES = (".py", ".json", ".csv", ".c", ".h")
+#: Files that make up the code: what :func:`code_digest` hashes under ``cosim/`` and ``fmus/`` (a hot module's
+#: ``.pxd`` with its ``.py``; not a compiled extension's build stamp ``*.so.json``, which is built, not code).
+CODE_SUFFIXES = (".py", ".pxd", ".json", ".csv", ".c", ".h")
 
 _BUILD = re.compile(r"\(tailsitter-mrac build ([0-9a-f]+)\)")
 
@@ -71,6 +72,8 @@ def _files(root: Path) -> list[tuple[str, Path]]:
     for top in ("cosim", "fmus"):
         for path in sorted((root / top).rglob("*")):
             if path.is_file() and path.suffix in CODE_SUFFIXES and "__pycache__" not in path.parts:
+                if path.name.endswith(".so.json"):
+                    continue
                 files.append((path.relative_to(root).as_posix(), path))
     return sorted(files)
 
@@ -155,12 +158,42 @@ def builds_needed(
     return missing, stale
 
 
+def hot_modules_in_process(root: Path = ROOT) -> dict[str, str]:
+    """How each hot module of the installed ``fmus`` runs in this process: ``"compiled"``, or why it runs as
+    Python (:data:`fmus.common.native.STATUS`; a module not loaded yet is loaded here, as its model would)."""
+    from fmus.common import native as loader
+    from fmus.packaging.native import hot_modules
+
+    out = {}
+    for py in hot_modules(Path(root) / "fmus"):
+        package = ".".join(py.relative_to(root).parent.parts)
+        name = f"{package}.{py.stem}"
+        module = loader.load(package, py.stem)
+        out[name] = loader.STATUS.get(name) or ("compiled" if loader.compiled(module) else "Python (imported directly)")
+    return out
+
+
+def fmu_hot_modules(files: Mapping[str, Path]) -> dict[str, dict[str, list[str]]]:
+    """For each FMU file (name -> path) that has hot modules: each module and the CPython versions the FMU has an
+    extension for (none: it runs as Python everywhere)."""
+    from fmus.packaging.native import shipped
+
+    out = {}
+    for name, path in files.items():
+        build = shipped(Path(path))
+        if build is not None and build.modules:
+            out[name] = {module: list(tags) for module, tags in build.modules.items()}
+    return out
+
+
 def record(fmus: Mapping[str, Path] | None = None, *, stale_allowed: bool = False) -> dict[str, object]:
     """The provenance of a result: project version, commit, code digest, package versions, FMU build hashes.
 
     ``fmus`` maps a component or model name to the FMU file it ran (None for a run on the installed classes,
     whose build hashes are those of :func:`source_hashes`). ``stale_allowed`` labels a run that was asked to
-    use FMUs whose build hash does not match the sources.
+    use FMUs whose build hash does not match the sources. ``hot_modules``: for FMU files, the CPythons each
+    FMU's hot modules have extensions for (:func:`fmu_hot_modules`); for the installed classes, how each hot
+    module runs in this process (:func:`hot_modules_in_process`).
     """
     built = {name: fmu_build_hash(p) for name, p in (fmus or {}).items()}
     return {
@@ -171,6 +204,7 @@ def record(fmus: Mapping[str, Path] | None = None, *, stale_allowed: bool = Fals
         "fmu_build_hashes": built or source_hashes(),
         "fmus_from": "files" if fmus else "installed sources",
         "stale_fmus_allowed": bool(stale_allowed),
+        "hot_modules": fmu_hot_modules(fmus) if fmus else hot_modules_in_process(),
         "packages": package_versions(),
         "platform": f"{platform.system()}-{platform.machine()}",
         "argv": list(sys.argv),
@@ -197,7 +231,9 @@ __all__ = [
     "builds_needed",
     "code_digest",
     "fmu_build_hash",
+    "fmu_hot_modules",
     "git_state",
+    "hot_modules_in_process",
     "package_versions",
     "project_version",
     "record",

@@ -68,9 +68,14 @@ def cmd_build(args: argparse.Namespace) -> int:
 
         for p in paths:
             embed_python(p)
+    from fmus.packaging.native import describe, shipped
+
     for p in paths:
         note = "  (libpython, its home and packages embedded)" if args.embed_python else ""
-        print(f"{p}  {p.stat().st_size / 1024:.0f} KiB  fmpy validate: No problems found{note}")
+        hot = describe(shipped(p))  # what the FMU holds: its hot modules compiled for which Pythons, or why not
+        print(
+            f"{p}  {p.stat().st_size / 1024:.0f} KiB  fmpy validate: No problems found{note}{'  ' + hot if hot else ''}"
+        )
     return 0
 
 

@@ -50,6 +50,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
+from . import native
 from .fmu_state import FmuStateMixin, undeclared
 from .ports import INPUT, OUTPUT, PARAMETER, Port, Value
 
@@ -120,6 +121,7 @@ class PortSlave(FmuStateMixin, Fmi2Slave):
         #: Why the model refused its parameters (None while it accepts them).
         self.refusal: str | None = None
         self.start_time = 0.0
+        self._native_logged = False
         for port in self.PORTS:
             self._register(port)
         self._track_instance()
@@ -224,9 +226,30 @@ class PortSlave(FmuStateMixin, Fmi2Slave):
         if self.refusal is not None:
             self.log(f"{type(self).__name__}: {self.refusal}", Fmi2Status.error)
             return False
+        if not self._native_logged:
+            self._native_logged = True
+            self._log_native()
         self._ready = True
         self._dirty = True
         return True
+
+    def _log_native(self) -> None:
+        """Log once per instance how the hot modules of this model's package run (:data:`.native.STATUS`):
+        at info level when compiled, or as Python because ``TAILSITTER_NATIVE=0`` asked; else a warning."""
+        top = __name__.split(".")[0]  # this FMU's package (ts_<model>_<hash>), or fmus in process
+        units = {c.__module__.split(".")[1] for c in type(self).__mro__ if c.__module__.startswith(top + ".")}
+        mine = {
+            k.removeprefix(top + "."): v
+            for k, v in sorted(native.STATUS.items())
+            if k.split(".")[0] == top and k.split(".")[1] in units
+        }
+        if not mine:
+            return
+        compiled = [k for k, v in mine.items() if v == "compiled"]
+        python = [f"{k} runs as Python: {v}" for k, v in mine.items() if v != "compiled"]
+        text = "; ".join(python + ([f"compiled: {', '.join(compiled)}"] if compiled else []))
+        asked = all(v == "compiled" or v.startswith(native.ENV) for v in mine.values())
+        self.log(f"{type(self).__name__}: hot modules: {text}", Fmi2Status.ok if asked else Fmi2Status.warning)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if not (self._ready or self._ensure_ready()):

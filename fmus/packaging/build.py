@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import sys
 import tempfile
 import uuid
 import zipfile
@@ -16,6 +17,7 @@ from ..common.ports import Port
 from . import model_description
 from .catalog import CATALOG, FmuSpec
 from .documentation import index_html
+from .native import PackageBuild, compile_package
 from .shim import INNER_SUFFIX, ShimError, compile_shim
 from .stage import FMUS_ROOT, sources_digest, stage
 
@@ -50,12 +52,14 @@ def identity(spec: FmuSpec, digest: str) -> dict[str, str]:
     }
 
 
-def _documentation(spec: FmuSpec, folder: Path, root: Path, ports: tuple[Port, ...], digest: str) -> Path:
+def _documentation(
+    spec: FmuSpec, folder: Path, root: Path, ports: tuple[Port, ...], digest: str, hot: PackageBuild
+) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     readme = root / spec.package / "README.md"
     text = readme.read_text() if readme.exists() else spec.description
     (folder / "README.md").write_text(text)
-    (folder / "index.html").write_text(index_html(spec, ports, text, digest))
+    (folder / "index.html").write_text(index_html(spec, ports, text, digest, hot))
     if LICENSE.exists():
         (folder / "licenses").mkdir(exist_ok=True)
         shutil.copy2(LICENSE, folder / "licenses" / "LICENSE.txt")
@@ -73,6 +77,9 @@ def build_fmu(
 
     ``root`` is the ``fmus`` source folder (the project's by default); the port declarations are the
     project's (``spec.ports()``) unless ``ports`` gives them (a model of another folder, e.g. a test's).
+    Every hot module is compiled inside the staged package for each CPython found
+    (:func:`.native.compile_package`, cached); one that cannot be compiled ships as Python, said on stderr
+    and in ``documentation/index.html``.
     Without ``status_shim`` the linux64 binary is pythonfmu's alone (see :data:`.shim.WITHOUT_SHIM`); with
     it, a shim that cannot be compiled is a BuildError.
     """
@@ -87,11 +94,20 @@ def build_fmu(
         except ShimError as exc:
             raise BuildError(str(exc)) from None
         entry, package_root = stage(spec, tmp_path / "src", root)
+        hot = compile_package(package_root)  # each hot module's extensions, named inside the staged package
+        for problem in hot.problems:
+            print(f"tailsitter build: {spec.model_identifier}: {' '.join(problem.split())[:400]}", file=sys.stderr)
+        if hot.python_only():
+            print(
+                f"tailsitter build: {spec.model_identifier} ships {', '.join(hot.python_only())} as Python only",
+                file=sys.stderr,
+            )
+        doc = _documentation(spec, tmp_path / "doc", root, ports, sources_digest(spec, root), hot)
         raw = FmuBuilder.build_FMU(
             entry,
             dest=tmp_path / "raw",
             project_files=[package_root],
-            documentation_folder=_documentation(spec, tmp_path / "doc", root, ports, sources_digest(spec, root)),
+            documentation_folder=doc,
             needsExecutionTool="false",
             canGetAndSetFMUstate="true",
             canSerializeFMUstate="true",

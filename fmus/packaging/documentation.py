@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import html
 import math
+import platform
 
 from ..common.ports import INPUT, OUTPUT, PARAMETER, Port
 from .catalog import FmuSpec
+from .native import PackageBuild
 
 #: The project's closed loop (optional components in brackets), as the master wires it.
 LOOP = """\
@@ -73,8 +75,35 @@ def _table(ports: list[Port], start: bool) -> str:
     return "<table>\n" + "\n".join(rows) + "\n</table>"
 
 
-def index_html(spec: FmuSpec, ports: tuple[Port, ...], readme: str, digest: str) -> str:
-    """The FMU's ``documentation/index.html``."""
+def native_html(hot: PackageBuild | None) -> str:
+    """What the build compiled: each hot module and the CPython versions it has an extension for, or why not."""
+    if hot is None or not hot.modules:
+        return ""
+    e = html.escape
+    where = f"{platform.system()} {platform.machine()}"
+    items = [
+        f"<li><code>{e(m)}</code>: compiled for CPython {e(', '.join(tags))} ({e(where)})</li>"
+        if tags
+        else f"<li><code>{e(m)}</code>: Python only in this build</li>"
+        for m, tags in hot.modules.items()
+    ]
+    problems = "".join(f"<li>{e(p)}</li>" for p in hot.problems)
+    return (
+        "<h2>Compiled hot modules</h2><p>The per-step code of this model is compiled ahead of time by Cython from "
+        "the same Python source it ships beside the extensions (resources/):</p><ul>"
+        + "".join(items)
+        + "</ul>"
+        + (f"<p>Not compiled, and why:</p><ul>{problems}</ul>" if problems else "")
+        + "<p>On another Python, or with <code>TAILSITTER_NATIVE=0</code> in the host's environment, the same "
+        "source runs as Python: the same results to the bit, slower. Each instance logs how its hot modules run "
+        "when it is initialized (a warning when one runs as Python unasked).</p>"
+    )
+
+
+def index_html(
+    spec: FmuSpec, ports: tuple[Port, ...], readme: str, digest: str, hot: PackageBuild | None = None
+) -> str:
+    """The FMU's ``documentation/index.html``; ``hot``: what the build compiled (:func:`native_html`)."""
     inputs = [p for p in ports if p.causality == INPUT]
     outputs = [p for p in ports if p.causality == OUTPUT]
     parameters = [p for p in ports if p.causality == PARAMETER]
@@ -104,6 +133,7 @@ def index_html(spec: FmuSpec, ports: tuple[Port, ...], readme: str, digest: str)
         _table(outputs, False) if outputs else "<p>none</p>",
         "<h2>Parameters</h2>",
         _table(parameters, True) if parameters else "<p>none</p>",
+        native_html(hot),
         "<h2>What it computes</h2>",
         f"<pre>{e(readme)}</pre>",
         "<p>License: MIT (licenses/LICENSE.txt).</p>",

@@ -27,6 +27,10 @@ from .catalog import FmuSpec
 
 FMUS_ROOT = Path(__file__).resolve().parent.parent
 SHARED_PACKAGES = ("common",)
+#: The source files an FMU ships (and its build hash covers): a hot module's ``.pxd`` with its ``.py``.
+SHIPPED_SUFFIXES = (".py", ".pxd", ".md", ".csv", ".json")
+#: The end of an extension's build stamp (fmus.common.native.stamp_path): built, not a source.
+STAMP_SUFFIX = ".so.json"
 
 ENTRY_TEMPLATE = '''"""FMU entry module written by `tailsitter build` for {model} (sources hash {digest}).
 
@@ -55,15 +59,21 @@ class {model}(_Model):
 
 
 def source_files(spec: FmuSpec, root: Path = FMUS_ROOT) -> list[tuple[str, Path]]:
-    """The files an FMU ships: (path inside the staged package, source path), sorted.
+    """The source files an FMU ships: (path inside the staged package, source path), sorted.
 
-    ``root`` is the ``fmus`` folder to take them from (the project's by default).
+    ``root`` is the ``fmus`` folder to take them from (the project's by default). Compiled extensions beside
+    the sources are not among them: the build compiles its own inside the staged package (:mod:`.native`).
     """
     files: list[tuple[str, Path]] = []
     for sub in (*SHARED_PACKAGES, spec.package):
         folder = Path(root) / sub
         for path in sorted(folder.rglob("*")):
-            if path.is_file() and path.suffix in (".py", ".md", ".csv", ".json") and "__pycache__" not in path.parts:
+            if (
+                path.is_file()
+                and path.suffix in SHIPPED_SUFFIXES
+                and not path.name.endswith(STAMP_SUFFIX)
+                and "__pycache__" not in path.parts
+            ):
                 files.append((f"{sub}/{path.relative_to(folder).as_posix()}", path))
     return sorted(files)
 
