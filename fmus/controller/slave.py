@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import operator
+from array import array
 from typing import Any
 
 from pythonfmu.enums import Fmi2Status
@@ -14,16 +15,15 @@ from .output_parameters import OutputParams
 from .output_tracking import OutputTrackingController
 from .parameters import OUTPUT_LAWS, ControllerParams
 from .ports import PORTS
-from .state_tracking import ERROR_OUTPUTS, OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, StateTrackingController
-
-#: The augmented error e~ (12), (13) of the output laws; [0_3; e] for the state-tracking laws.
-E_TILDE = tuple(f"e_tilde[{k + 1}]" for k in range(9))
+from .state_tracking import E_TILDE, INPUTS, OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, StateTrackingController
 
 _OUTPUT_VALUES = operator.itemgetter(*OUTPUTS)
 _E_TILDE_VALUES = operator.itemgetter(*E_TILDE)
-_ERROR_VALUES = operator.itemgetter(*ERROR_OUTPUTS)
+_INPUT_VALUES = operator.itemgetter(*INPUTS)
 _PLANT_VALUES = operator.itemgetter(*PLANT_INPUTS)
 _REFERENCE_VALUES = operator.itemgetter(*REFERENCE_INPUTS)
+#: The FMU outputs at the head of the state-tracking core's output buffer (OUTPUTS, then e~ = [0_3; e]).
+_BUFFER_PORTS = (*OUTPUTS, *E_TILDE)
 
 
 class MRACController(PortSlave):
@@ -44,6 +44,7 @@ class MRACController(PortSlave):
         self.controller: StateTrackingController | OutputTrackingController | None = None
         self._time = 0.0
         self._parameter_names = tuple(p.name for p in PORTS if p.causality == PARAMETER)
+        self._out = array("d", bytes(8 * 37))  # the state-tracking core's output buffer (state_tracking.BUFFER)
 
     def _plant(self) -> tuple[float, ...]:
         return _PLANT_VALUES(self.values)  # type: ignore[no-any-return]
@@ -99,13 +100,14 @@ class MRACController(PortSlave):
         assert ctrl is not None
         if not ctrl.advanced:  # the host may set the initial inputs after initialization
             ctrl.start(self.start_time, self._plant())
-        out = ctrl.outputs(self._time, self._plant(), self._reference())
         values = self.values
+        if isinstance(ctrl, StateTrackingController):  # one buffer each way through the core
+            ctrl.outputs_into(self._time, array("d", _INPUT_VALUES(values)), self._out)
+            values.update(zip(_BUFFER_PORTS, self._out.tolist(), strict=False))
+            return
+        out = ctrl.outputs(self._time, self._plant(), self._reference())
         values.update(zip(OUTPUTS, _OUTPUT_VALUES(out), strict=True))
-        if E_TILDE[0] in out:
-            values.update(zip(E_TILDE, _E_TILDE_VALUES(out), strict=True))
-        else:  # [0_3; e] for the state-tracking laws
-            values.update(zip(E_TILDE, (0.0, 0.0, 0.0, *_ERROR_VALUES(out)), strict=True))
+        values.update(zip(E_TILDE, _E_TILDE_VALUES(out), strict=True))
 
     def advance(self, t: float, h: float) -> None:
         self._time = t

@@ -7,26 +7,29 @@ Internal states: x_ref (3), e_ref,transient (31) and the adaptive gains K_inner,
 [t_k, t_k + h] the controller holds the plant state x_p(t_k), the command r(t_k) (so r_1 uses theta_cmd(t_k))
 and the regressors pi(t_k); x_ref and e_tr follow their exact solutions (matrix exponentials), and the gains
 are integrated with RK4 on substeps of at most h_max_ctrl, re-evaluating e(t) = x_p(t_k) - x_ref(t) and
-eps(t) = e(t) - e_tr(t) at each RK4 stage (:mod:`.held_step`: e and eps at the stage points are linear in
-w = [x_p; x_ref(t_k); e_tr(t_k); r]).
+eps(t) = e(t) - e_tr(t) at each RK4 stage (:mod:`.held_step`).
+
+The step itself is the hot module :mod:`.core` (with :mod:`.held_core` for the barriers), compiled when it can
+be (:mod:`fmus.common.native`): this class builds the design with numpy once and hands the core what a step
+reads; :meth:`StateTrackingController.outputs_into` and :meth:`StateTrackingController.advance` are then one
+call each into the core, on flat buffers (:data:`INPUTS`, :data:`BUFFER`).
 """
 
 from __future__ import annotations
 
-import math
+from array import array
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from ..common.integrate import substeps
-from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
-from .block_laws import N_IN, N_PI, BlockLaws, gain_matrix, gain_vector, unpack
-from .command_pitch import command_pitch_branch, pitch_of_branch
+from .block_laws import BlockLaws, gain_matrix, unpack
 from .design import build_design, check_inside
 from .held_step import StageForms, rk4_weights, stage_times
+from .hot import core, held_core
+from .laws import BarrierViolation
 from .parameters import ControllerParams
-from .reference_model import HeldInputStepper, reference_command_inner, reference_command_outer
-from .regressors import phi_inner_terms, phi_outer_terms, pi_inner_terms, pi_outer_terms
+from .reference_model import HeldInputStepper
 
 #: Plant inputs, in the order a sequence is read: x, z [m], vx, vz [m/s], theta [rad], q [rad/s].
 PLANT_INPUTS = ("x", "z", "vx", "vz", "theta", "q")
@@ -39,6 +42,14 @@ OUTPUTS = (
     "F_X F_Z M_y theta_cmd u_inner u_outer_1 u_outer_2 eMe eMe_bound h_e L_hat D_hat M_hat theta_ref x_ref "
     "z_ref K_norm e_theta e_q e_x e_z e_vx e_vz eMe_inner eMe_outer"
 ).split()
+#: The augmented error e~ (12), (13) of the output laws; [0_3; e] for the state-tracking laws.
+E_TILDE = tuple(f"e_tilde[{k + 1}]" for k in range(9))
+#: The input buffer of :meth:`StateTrackingController.outputs_into`: the controller's Real inputs in port order.
+INPUTS = PLANT_INPUTS + REFERENCE_INPUTS
+#: The output buffer of :meth:`StateTrackingController.outputs_into` (h_e_inner, h_e_outer are h_e if joint).
+BUFFER = (*OUTPUTS, *E_TILDE, "theta_cmd_branch", "h_e_inner", "h_e_outer")
+# Return codes of core.StateCore.advance (C constants of the compiled core).
+_OK, _VIOLATION, _NOT_HOLDING, _BAD_STEP, _NO_TRANSITION, _NO_ROOM = range(6)
 
 
 def _read(values: Mapping[str, float] | Sequence[float] | np.ndarray, names: tuple[str, ...]) -> list[float]:
@@ -61,89 +72,126 @@ def error_outputs(e: Sequence[float]) -> dict[str, float]:
     return {name: float(v) for name, v in zip(ERROR_OUTPUTS, e, strict=True)}
 
 
+class _Transitions(dict):
+    """The step lengths installed in the core (h -> n substeps); clear() empties the core's cache too."""
+
+    def __init__(self, core_: object) -> None:
+        super().__init__()
+        self._core = core_
+
+    def clear(self) -> None:
+        super().clear()
+        self._core.forget()  # type: ignore[attr-defined]
+
+
 class StateTrackingController:
     """Pure-Python controller of Sec IV with the laws of Thm II.1 ("mrac") or Thm III.1 ("mrac-pp").
 
     Build it from :class:`ControllerParams` (the hypotheses of the law are checked here and refused with
-    ValueError), call :meth:`outputs` at each communication point t_k and then :meth:`advance` (t_k, h).
+    ValueError), call :meth:`outputs` (or :meth:`outputs_into`) at each communication point t_k and then
+    :meth:`advance` (t_k, h). The state lives in :attr:`core` (x_ref, e_tr, the gains, the clock, the hold).
     """
 
     def __init__(self, params: ControllerParams | None = None) -> None:
         self.params = p = params if params is not None else ControllerParams.paper()
         self.design = d = build_design(p)
-        self.laws = BlockLaws(d, p)
+        self.laws = laws = BlockLaws(d, p)
         self._ref = HeldInputStepper(d.A_ref, d.B_ref)
         self._tr = HeldInputStepper(d.A_transient)
-        self._weight = p.m * p.g
-        self._aero_hat = (
-            p.rho_hat,
-            p.S_hat,
-            p.l,
-            p.C_l0_hat,
-            p.C_la_hat,
-            p.C_d0_hat,
-            p.C_da_hat,
-            p.C_m0_hat,
-            p.C_ma_hat,
+        self._forms: dict[tuple[float, int], tuple[np.ndarray, int, np.ndarray, StageForms | None]] = {}
+        groups, blocks = laws.groups, laws.blocks
+        shape = [0] * 18
+        for k, g in enumerate(groups):
+            shape[4 * k : 4 * k + 4] = [g.states.start, g.states.stop, g.inputs.start, g.inputs.stop]
+        for k, b in enumerate(blocks):
+            shape[8 + 5 * k : 13 + 5 * k] = [b.rows.start, b.rows.stop, b.columns.start, b.columns.stop, b.group]
+        barrier_mats = np.concatenate(
+            [a.ravel() for a in (laws._M, laws._P, laws._PB, laws._MB, laws.Gamma_g, laws._inverse_Gamma_g)]
         )
-        self._K_P_outer, self._K_D_outer = p.K_P_outer.tolist(), p.K_D_outer.tolist()
-        self._matrices: dict[tuple[float, int], tuple[np.ndarray, int, np.ndarray, StageForms | None]] = {}
-        # [pi_in; pi_out; e] -> [u (7)/(23); M e; M_inner e_inner; M_outer e_outer]: the gain matrix K
-        # (:func:`gain_matrix`; without K_g for mrac, whose law (7) has none) in the first three columns
-        self._outputs = np.zeros((N_PI + 6, 15))
-        self._outputs[N_PI:, 3:] = self.laws.norm_rows.T
-        self._K = np.zeros((N_PI + 6, 3))
-        self.k = self.laws.initial_gains(d, p)
-        self.t = 0.0
-        self._set_zeta([0.0] * 12)
+        self._points = 3  # stage points the barrier's work buffer holds (2 n + 1)
+        flags = [int(p.pp_gradient == "lyapunov"), len(groups), len(blocks)]
+        levels = [g.level for g in groups]
+        barrier = held_core.BarrierStep(6, 3, flags, shape, levels, array("d", barrier_mats), self._work(3))
+        consts = [
+            *(p.rho_hat, p.S_hat, p.l, p.C_l0_hat, p.C_la_hat, p.C_d0_hat, p.C_da_hat, p.C_m0_hat, p.C_ma_hat),
+            *(p.m * p.g, p.eps_X, p.eps_Z, p.g, p.K_P_inner),
+            *np.ravel(p.K_P_outer).tolist(),
+            *np.ravel(p.K_D_outer).tolist(),
+            *(p.h_max_ctrl, laws.level, *levels, *[0.0] * (2 - len(levels))),
+        ]
+        mats = np.concatenate((laws.M.ravel(), laws._PB_lyapunov.ravel(), laws._Gamma_pi, laws._mask_K_e.ravel()))
+        #: The hot core: state and step (:mod:`.core`), compiled or as Python.
+        self.core = core.StateCore([int(laws.pp), len(groups)], array("d", consts), array("d", mats), barrier)
+        self._matrices = _Transitions(self.core)  # the step lengths the core has the transitions of
+        self._inp = array("d", bytes(8 * len(INPUTS)))
+        self._out = array("d", bytes(8 * len(BUFFER)))
+        self._zeta_k = (array("d", bytes(8 * 12)), array("d", bytes(8 * 45)))
         self.started = False
-        self.advanced = False
-        self._hold: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.k = laws.initial_gains(d, p)
+        self.t = 0.0
+
+    def _work(self, points: int) -> array:
+        return array("d", bytes(8 * (3 * 6 + 2 * 3 + 6) * points))
 
     # ------------------------------------------------------------------ state
+    def _saved(self) -> tuple[array, array]:
+        zeta, k = self._zeta_k
+        self.core.save(zeta, k)
+        return zeta, k
+
     @property
     def k(self) -> np.ndarray:
         """The flat gain vector [K_inner, K_outer, K_g] (a read-only copy: assign to set it)."""
-        k = gain_vector(self._K)
+        k = np.array(self._saved()[1])
         k.flags.writeable = False  # c.k[i] = v would change a copy only: refused instead of lost
         return k
 
     @k.setter
     def k(self, value: np.ndarray) -> None:
-        self._K[:] = gain_matrix(value)
-        self._gains_moved()
+        zeta, _ = self._saved()
+        self.core.load(zeta, array("d", np.asarray(value, float).ravel().tolist()))
 
-    def _gains_moved(self) -> None:
-        K = self._K
-        if self.laws.pp:
-            self._outputs[:, :3] = K
-        else:
-            self._outputs[:N_PI, :3] = K[:N_PI]
-        self._K_inner = K[:N_IN, 0].tolist()
-        self._K_norm = math.sqrt(float(np.vdot(K, K)))
+    @property
+    def _K(self) -> np.ndarray:
+        """The gain matrix (:func:`.block_laws.gain_matrix`), a copy."""
+        return gain_matrix(self.k)
+
+    def _set_zeta(self, lo: int, value: np.ndarray) -> None:
+        zeta, k = self._saved()
+        zeta[lo : lo + 6] = array("d", np.asarray(value, float).tolist())
+        self.core.load(zeta, k)
 
     @property
     def x_ref(self) -> np.ndarray:
         """x_ref of the reference model (3), x_p's order (a copy; assign to set it)."""
-        return np.array(self._zeta[:6])
+        return np.array(self._saved()[0][:6])
 
     @x_ref.setter
     def x_ref(self, value: np.ndarray) -> None:
-        self._set_zeta([*np.asarray(value, float).tolist(), *self._zeta[6:]])
+        self._set_zeta(0, value)
 
     @property
     def e_tr(self) -> np.ndarray:
         """e_tr of the transient model (31) (a copy; assign to set it)."""
-        return np.array(self._zeta[6:])
+        return np.array(self._saved()[0][6:])
 
     @e_tr.setter
     def e_tr(self, value: np.ndarray) -> None:
-        self._set_zeta([*self._zeta[:6], *np.asarray(value, float).tolist()])
+        self._set_zeta(6, value)
 
-    def _set_zeta(self, zeta: np.ndarray | list[float]) -> None:
-        """[x_ref; e_tr], held as floats."""
-        self._zeta = zeta.tolist() if isinstance(zeta, np.ndarray) else list(zeta)
-        self._x_ref_list = self._zeta[:6]
+    @property
+    def t(self) -> float:
+        """The time the state is at (that of the last :meth:`advance`, or of :meth:`start`)."""
+        return self.core.t  # type: ignore[no-any-return]
+
+    @t.setter
+    def t(self, value: float) -> None:
+        self.core.t = float(value)
+
+    @property
+    def advanced(self) -> bool:
+        """True once a step was taken (then :meth:`start` is refused)."""
+        return bool(self.core.advanced)
 
     def start(self, t0: float, plant_state: Mapping[str, float] | Sequence[float] | np.ndarray) -> None:
         """Set x_ref(t0) (x_p(t0) or the x_ref0 parameters) and e_tr(t0) = x_p(t0) - x_ref(t0) (31).
@@ -163,14 +211,26 @@ class StateTrackingController:
                     "" if len(self.laws.groups) == 1 else (" (inner loop)" if g.states.start == 0 else " (outer loop)")
                 )
                 check_inside(h, g.level - h, g.level, which)
-        self.t, self.x_ref, self.e_tr = float(t0), x_ref0, e0.copy()
+        _, k = self._saved()
+        self.core.load(array("d", [*x_ref0.tolist(), *e0.tolist()]), k)
+        self.t = float(t0)
         self.started = True
-        self._hold = None
+        self.core.holding = False
 
     @property
     def holding(self) -> bool:
         """True once :meth:`outputs` has recorded what the next :meth:`advance` holds."""
-        return self._hold is not None
+        return bool(self.core.holding)
+
+    @property
+    def _hold(self) -> tuple[list[float], list[float], list[float], list[float]] | None:
+        """(x_p, r, pi_inner, pi_outer) held for the next step, or None."""
+        if not self.holding:
+            return None
+        held = array("d", bytes(8 * 25))
+        self.core.held(held)
+        v = held.tolist()
+        return v[:6], v[6:9], v[9:14], v[14:]
 
     @property
     def gains(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -190,14 +250,24 @@ class StateTrackingController:
 
     def set_state(self, state: Mapping[str, object]) -> None:
         """Restore a state of :meth:`get_state`."""
+        zeta = [float(v) for v in (*state["x_ref"], *state["e_tr"])]  # type: ignore[misc]
+        self.core.load(array("d", zeta), array("d", [float(v) for v in state["k"]]))  # type: ignore[attr-defined]
         self.t = float(state["t"])  # type: ignore[arg-type]
-        self.x_ref = np.array(state["x_ref"], float)
-        self.e_tr = np.array(state["e_tr"], float)
-        self.k = np.array(state["k"], float)
-        self.started, self.advanced = bool(state["started"]), bool(state["advanced"])
-        self._hold = None
+        self.started = bool(state["started"])
+        self.core.advanced = bool(state["advanced"])
+        self.core.holding = False
 
     # ---------------------------------------------------------------- outputs
+    def outputs_into(self, t: float, inp: Sequence[float], out: Sequence[float]) -> None:
+        """:meth:`outputs` on buffers: ``inp`` in :data:`INPUTS` order (12), ``out`` in :data:`BUFFER` order (37,
+        or only the 25 :data:`OUTPUTS` if it is shorter); float64 buffers (numpy arrays or array('d')).
+
+        Once :meth:`start` was called, ``self.core.outputs(inp, out)`` is the same in one call.
+        """
+        if not self.started:
+            self.start(t, inp[:6])
+        self.core.outputs(inp, out)
+
     def outputs(
         self,
         t: float,
@@ -214,69 +284,29 @@ class StateTrackingController:
         Also records what :meth:`advance` holds over the next step. Besides :data:`OUTPUTS` the dict has
         ``theta_cmd_branch`` (branch of (58), 0 = uncovered case) and ``h_e_inner``/``h_e_outer`` (split).
         """
-        p, laws = self.params, self.laws
         if not self.started:
             self.start(t, plant_state)
-        x, z, vx, vz, theta, q = _read(plant_state, PLANT_INPUTS)
-        xu, zu, vxu, vzu, axu, azu = _read(reference, REFERENCE_INPUTS)
-        x_p = [theta, q, x, z, vx, vz]
-        ang = aero_angles(vx, vz, theta)
-        aero = estimated_aero(ang, *self._aero_hat)
-        e = [a - b for a, b in zip(x_p, self._x_ref_list, strict=True)]
-        # outer loop: law, then (55), (56), (58)
-        r_out = reference_command_outer(self._K_P_outer, self._K_D_outer, (xu, zu), (vxu, vzu), (axu, azu))
-        pi_out = pi_outer_terms(x_p[2:], r_out, phi_outer_terms(ang, p.g))
-        f = (np.array([*pi_out, *e]) @ self._outputs[N_IN:]).tolist()  # (7)/(23) without pi_in; the norms
-        ge_1, u_1, u_2 = f[0] if laws.pp else 0.0, f[1], f[2]
-        F_X, F_Z = force_x(u_1, aero, ang), force_z(u_2, aero, ang)
-        branch = command_pitch_branch(F_X, F_Z, self._weight, p.eps_X, p.eps_Z)
-        theta_cmd = pitch_of_branch(branch, F_X, F_Z)
-        # inner loop: r_1 (theta_cmd_dot = theta_cmd_ddot = 0, Sec V.A), law, then (60)
-        r_1 = reference_command_inner(p.K_P_inner, theta_cmd)
-        pi_in = pi_inner_terms(theta, q, r_1, phi_inner_terms(ang, p.l))
-        u_in = laws.inner_law(self._K_inner, pi_in, ge_1)
-        M_y = moment_y(u_in, aero)
-        self._hold = (x_p, [r_1, *r_out], pi_in, pi_out)
-        b = laws.barriers_of(e, f[3:])
-        x_ref = self._x_ref_list
-        out = {
-            "F_X": F_X,
-            "F_Z": F_Z,
-            "M_y": M_y,
-            "theta_cmd": theta_cmd,
-            "u_inner": u_in,
-            "u_outer_1": u_1,
-            "u_outer_2": u_2,
-            "eMe": b.eMe,
-            "eMe_bound": laws.level,
-            "h_e": b.h_e,
-            "L_hat": aero.L_hat,
-            "D_hat": aero.D_hat,
-            "M_hat": aero.M_hat,
-            "theta_ref": x_ref[0],
-            "x_ref": x_ref[2],
-            "z_ref": x_ref[3],
-            "K_norm": self._K_norm,
-            **dict(zip(ERROR_OUTPUTS, e, strict=True)),
-            "eMe_inner": b.eMe_inner,
-            "eMe_outer": b.eMe_outer,
-            "theta_cmd_branch": float(branch),
-        }
-        if len(b.h_groups) == 2:
-            out["h_e_inner"], out["h_e_outer"] = b.h_groups
-        return out
+        inp, out = self._inp, self._out
+        inp[:] = array("d", [*_read(plant_state, PLANT_INPUTS), *_read(reference, REFERENCE_INPUTS)])
+        self.core.outputs(inp, out)
+        values = out.tolist()
+        result = dict(zip(OUTPUTS, values, strict=False))
+        result["theta_cmd_branch"] = values[34]
+        if len(self.laws.groups) == 2:
+            result["h_e_inner"], result["h_e_outer"] = values[35], values[36]
+        return result
 
     # ---------------------------------------------------------------- advance
     def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, int, np.ndarray, StageForms | None]:
-        """Rows applied to w at each step of length h (cached): the law's (:meth:`BlockLaws.stage_matrix`), then
-        [x_ref; e_tr; r] after half a substep; their number; the transition of half a substep; the law's stage
-        forms of that matrix (a host may alternate step lengths: libcosim's differ by ulps).
+        """The numpy forms of the held step of length h (:meth:`BlockLaws.stage_matrix`), with its rows, the
+        transition of half a substep and the stage forms: the reference formula tests/test_held_step.py checks
+        against RK4 of :meth:`BlockLaws.rates` (the step itself is the core's).
 
         w = [x_p; x_ref(t); e_tr(t); r] (21): e(tau_j) = x_p - Phi_j x_ref - Gamma_j r, eps(tau_j) = e(tau_j) -
         Phi_tr,j e_tr (e_tr held for mrac), Phi_j, Gamma_j and Phi_tr,j the exact transitions of (3) and (31).
         """
         key = (h, n)
-        hit = self._matrices.get(key)
+        hit = self._forms.get(key)
         if hit is None:
             I, Z = np.eye(6), np.zeros((6, 6))
             E, F = [], []
@@ -286,40 +316,39 @@ class StateTrackingController:
                 E.append(np.hstack((I, -Phi, Z, -Gam)))
                 F.append(np.hstack((I, -Phi, -Phi_tr, -Gam)))
             law = self.laws.stage_matrix(np.array(E), np.array(F), rk4_weights(n, h / n))
-            # half a substep of [x_ref; e_tr; r]: (3) with r held, (31) (e_tr held for mrac), r unchanged
-            Phi_r, Gam_r = self._ref.transition(0.5 * h / n)
             half = np.eye(15)
-            half[:6, :6], half[:6, 12:] = Phi_r, Gam_r
-            if self.laws.pp:
-                half[6:12, 6:12] = self._tr.transition(0.5 * h / n)[0]
-            carry = np.hstack((np.zeros((15, 6)), half))  # w = [x_p; x_ref; e_tr; r] -> after half a substep
-            hit = self._matrices[key] = (np.vstack((law, carry)), len(law), half, self.laws.forms)
-            if len(self._matrices) > 64:
-                self._matrices.clear()
+            hit = self._forms[key] = (law, len(law), half, self.laws.forms)
         return hit
+
+    def _install(self, h: float) -> None:
+        """Give the core the transitions of half a substep of the step length h (cached there per h)."""
+        n = substeps(h, self.params.h_max_ctrl)
+        Phi, Gam = self._ref.transition(0.5 * h / n)
+        Phi_tr = self._tr.transition(0.5 * h / n)[0] if self.laws.pp else np.eye(6)
+        self.core.install(h, n, *(array("d", np.ravel(a).tolist()) for a in (Phi, Gam, Phi_tr)))
+        self._matrices[h] = n
+        if 2 * n + 1 > self._points:
+            self._points = 2 * n + 1
+            self.core.barrier.reserve(self._work(self._points))
 
     def advance(self, t: float, h: float) -> None:
         """Integrate x_ref, e_tr and the gains over [t, t + h] with x_p, r and pi held from :meth:`outputs`.
 
         x_ref and e_tr are stepped exactly, half a substep at a time; the gains by RK4 on ceil(h / h_max_ctrl)
-        equal substeps, every stage at once (:meth:`BlockLaws.step`). On a BarrierViolation (mrac-pp,
-        h_e <= 0 at an RK4 stage) the state is left at t and the error re-raised.
+        equal substeps (:mod:`.core`). On a BarrierViolation (mrac-pp, h_e <= 0 at an RK4 stage) the state is
+        left at t and the error raised.
         """
-        if self._hold is None:
+        code = self.core.advance(t, h)
+        if code in (_NO_TRANSITION, _NO_ROOM):
+            self._install(h)
+            code = self.core.advance(t, h)
+        if code == _OK:
+            return
+        if code == _NOT_HOLDING:
             raise RuntimeError(f"advance(t = {t:g}) needs outputs() at the start of the step")
-        if not (h > 0.0 and math.isfinite(h)):
+        if code == _BAD_STEP:
             raise ValueError(f"step h = {h!r}: must be finite and > 0")
-        x_p, r, pi_in, pi_out = self._hold
-        n = substeps(h, self.params.h_max_ctrl)
-        matrix, rows, half, forms = self._stage_matrix(h, n)
-        y = matrix @ np.array([*x_p, *self._zeta, *r])
-        dK = self.laws.step(self._K, y[:rows], np.array(pi_in + pi_out), n, h / n, forms)
-        zeta = y[rows:]
-        for _ in range(2 * n - 1):  # (3) and (31) exactly, half a substep at a time
-            zeta = half @ zeta
-        self._K += dK
-        self._gains_moved()
-        self._set_zeta(zeta[:12])
-        self.t = t + h
-        self.advanced = True
-        self._hold = None
+        if code == _VIOLATION:
+            b = self.core.barrier
+            raise BarrierViolation(self.laws._violation(b.violation_h, b.violation_level))
+        raise AssertionError(f"core.advance returned {code}")  # pragma: no cover
