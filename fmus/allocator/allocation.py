@@ -7,7 +7,7 @@ allocator returns the thrusts of the upper and lower propeller pairs.
 
 With the attitude error ``e = theta_cmd - theta``:
 
-(62) total thrust::
+(62) total thrust, with ``|F| = sqrt(F_X^2 + F_Z^2)`` (:func:`.core.norm`)::
 
     T_hat = |F| / cos(e)     if |e| <  theta_max and F_Z >= 0      (case 1 of (62))
           = |F_X| / cos(e)   if |e| <  theta_max and F_Z <  0      (case 2)
@@ -55,12 +55,26 @@ stay non-negative)::
 
 from __future__ import annotations
 
-import math
+from ..common import native
+
+core = native.load(__package__, "core")
 
 #: Allowed values of ``large_error_thrust``.
 MOMENT_ONLY = "moment-only"
 FULL = "full"
 LARGE_ERROR_THRUST = (MOMENT_ONLY, FULL)
+
+
+def _full(large_error_thrust: str) -> bool:
+    """True for ``"full"``; ValueError for a value that is not one of :data:`LARGE_ERROR_THRUST`."""
+    if large_error_thrust not in LARGE_ERROR_THRUST:
+        raise ValueError(f"large_error_thrust = {large_error_thrust!r} is not one of {LARGE_ERROR_THRUST}")
+    return large_error_thrust == FULL
+
+
+def allocator(l: float, theta_max: float, large_error_thrust: str = MOMENT_ONLY) -> core.AllocatorCore:  # noqa: E741
+    """The :class:`.core.AllocatorCore` of these parameters (ValueError for an unknown ``large_error_thrust``)."""
+    return core.AllocatorCore(l, theta_max, _full(large_error_thrust))
 
 
 def thrust_hat(F_X: float, F_Z: float, theta_cmd: float, theta: float, theta_max: float) -> tuple[float, int]:
@@ -72,12 +86,9 @@ def thrust_hat(F_X: float, F_Z: float, theta_cmd: float, theta: float, theta_max
         theta: Pitch angle [rad].
         theta_max: Largest attitude error for which the thrust is scaled up by 1/cos(e) [rad], in [0, pi/2).
     """
-    err = theta_cmd - theta
-    if abs(err) < theta_max:
-        if F_Z >= 0.0:
-            return math.hypot(F_X, F_Z) / math.cos(err), 1
-        return abs(F_X) / math.cos(err), 2
-    return math.hypot(F_X, F_Z), 3
+    c = core.AllocatorCore(1.0, theta_max, False)
+    case = c.thrust_hat(F_X, F_Z, theta_cmd, theta)
+    return c.t_hat, case
 
 
 def split_thrust(
@@ -87,23 +98,9 @@ def split_thrust(
 
     ``case`` (1..5) is the row of (63)/(64) that applied; see the module docstring.
     """
-    if large_error_thrust not in LARGE_ERROR_THRUST:
-        raise ValueError(f"large_error_thrust = {large_error_thrust!r} is not one of {LARGE_ERROR_THRUST}")
-    m_l = M_y / l
-    abs_m_l = abs(m_l)
-    if T_hat < abs_m_l:
-        if M_y > 0.0:
-            return 0.0, m_l, 1
-        return -m_l, 0.0, 2
-    if abs(err) <= theta_max:
-        return 0.5 * T_hat - 0.5 * m_l, 0.5 * T_hat + 0.5 * m_l, 3
-    if large_error_thrust == FULL:
-        if err > theta_max:
-            return 0.5 * T_hat - 0.5 * abs_m_l, 0.5 * T_hat + 0.5 * abs_m_l, 4
-        return 0.5 * T_hat + 0.5 * abs_m_l, 0.5 * T_hat - 0.5 * abs_m_l, 5
-    if err > theta_max:
-        return 0.0, abs_m_l, 4
-    return abs_m_l, 0.0, 5
+    c = allocator(l, theta_max, large_error_thrust)
+    case = c.split(T_hat, M_y, err)
+    return c.t_upper, c.t_lower, case
 
 
 def allocate(
@@ -119,7 +116,8 @@ def allocate(
     """Thrust realization (62)-(64): ``(T_upper, T_lower, T_hat, case)``.
 
     ``case`` (1..5) is the row of (63)/(64) that applied. Non-finite inputs give
-    NaN thrusts and case 0 (no row of (63)/(64) is decidable).
+    NaN thrusts and case 0 (no row of (63)/(64) is decidable). :meth:`.core.AllocatorCore.allocate`
+    computes it.
 
     Args:
         F_X, F_Z: Requested thrust force along inertial X and Z [N] (F_Z > 0 pushes up, (43)).
@@ -130,10 +128,6 @@ def allocate(
         theta_max: Attitude error threshold [rad], in [0, pi/2).
         large_error_thrust: ``"moment-only"`` (literal (63)/(64)) or ``"full"`` (see module docstring).
     """
-    isfinite = math.isfinite
-    if not (isfinite(F_X) and isfinite(F_Z) and isfinite(M_y) and isfinite(theta_cmd) and isfinite(theta)):
-        nan = math.nan
-        return nan, nan, nan, 0
-    T_hat, _ = thrust_hat(F_X, F_Z, theta_cmd, theta, theta_max)
-    T_upper, T_lower, case = split_thrust(T_hat, M_y, theta_cmd - theta, l, theta_max, large_error_thrust)
-    return T_upper, T_lower, T_hat, case
+    c = allocator(l, theta_max, large_error_thrust)
+    case = c.allocate(F_X, F_Z, M_y, theta_cmd, theta)
+    return c.t_upper, c.t_lower, c.t_hat, case

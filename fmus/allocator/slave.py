@@ -1,14 +1,17 @@
-"""pythonfmu adapter of the thrust allocator: a thin map of FMI onto :mod:`.allocation`."""
+"""pythonfmu adapter of the thrust allocator: a thin map of FMI onto :class:`.core.AllocatorCore`."""
 
 from __future__ import annotations
 
 import operator
 
-from ..common.slave import PortSlave
-from .allocation import allocate
-from .ports import INPUTS, PORTS
+import numpy as np
 
-_INPUTS = operator.itemgetter(*(p.name for p in INPUTS))  # F_X, F_Z, M_y, theta_cmd, theta: allocate()'s order
+from ..common.slave import PortSlave
+from .allocation import allocator, core
+from .ports import INPUTS, OUTPUTS, PORTS
+
+_INPUTS = operator.itemgetter(*(p.name for p in INPUTS if p.kind == "Real"))  # F_X, F_Z, M_y, theta_cmd, theta
+_OUTPUT_NAMES = tuple(p.name for p in OUTPUTS if p.kind == "Real")  # T_upper, T_lower, T_hat, case_63
 
 
 class ThrustAllocator(PortSlave):
@@ -19,14 +22,14 @@ class ThrustAllocator(PortSlave):
 
     def setup(self) -> None:
         v = self.values
-        self.l = float(v["l"])  # type: ignore[arg-type]
-        self.theta_max = float(v["theta_max"])  # type: ignore[arg-type]
-        self.large_error_thrust = str(v["large_error_thrust"])
+        self.core = allocator(float(v["l"]), float(v["theta_max"]), str(v["large_error_thrust"]))  # type: ignore[arg-type]
+        self.inp = np.zeros(len(core.INPUTS))
+        self.out = np.zeros(len(core.OUTPUTS))
 
     def model_state(self) -> None:
         return None  # stateless: every attribute is built from the parameters
 
     def evaluate(self) -> None:
-        v = self.values
-        t_u, t_l, t_hat, case = allocate(*_INPUTS(v), self.l, self.theta_max, self.large_error_thrust)
-        v["T_upper"], v["T_lower"], v["T_hat"], v["case_63"] = t_u, t_l, t_hat, float(case)
+        self.inp[:] = _INPUTS(self.values)
+        self.core.outputs(self.inp, self.out)
+        self.values.update(zip(_OUTPUT_NAMES, self.out.tolist(), strict=True))

@@ -37,14 +37,17 @@ Two properties of the paper's ``alpha`` are kept on purpose (docs/design.md sect
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from array import array
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
 
-from ..common.integrate import FloatDerivative, rk4
+from ..common import native
+
+core = native.load(__package__, "core")
 
 #: Indices into the state vector.
 X, Z, VX, VZ, THETA, Q = range(6)
@@ -52,6 +55,8 @@ STATE_NAMES = ("x", "z", "vx", "vz", "theta", "q")
 #: A wind ``(w_x, w_z)`` [m/s], inertial, Z down; still air by default.
 Wind = tuple[float, float]
 NO_WIND: Wind = (0.0, 0.0)
+_AT_REST = (0.0,) * 6
+_OUTPUTS_ZERO = (0.0,) * len(core.OUTPUTS)
 
 
 @dataclass(frozen=True)
@@ -95,7 +100,8 @@ class PlantParameters:
 
     @cached_property
     def constants(self) -> tuple[float, ...]:
-        """What :func:`float_rhs` reads: (rho / 2, S, l, m, I_y, m g, C_l0, C_la, C_d0, C_da, C_m0, C_ma)."""
+        """What :class:`.core.PlantCore` reads (:data:`.core.CONSTANTS`): (rho / 2, S, l, m, I_y, m g, C_l0, C_la,
+        C_d0, C_da, C_m0, C_ma)."""
         return (
             0.5 * self.rho,
             self.S,
@@ -141,7 +147,7 @@ def initial_state(
 
 def angle_of_attack(vx: float, vz: float) -> float:
     """``alpha = atan2(zdot, xdot)`` as the paper defines it, with atan2(0, 0) = 0 and signed zeros normalised."""
-    return math.atan2(float(vz) + 0.0, float(vx) + 0.0)
+    return core.angle_of_attack(float(vx), float(vz))
 
 
 def airspeed(vx: float, vz: float, w_x: float, w_z: float) -> tuple[float, float]:
@@ -155,19 +161,13 @@ def airspeed(vx: float, vz: float, w_x: float, w_z: float) -> tuple[float, float
 def aero(state: np.ndarray, p: PlantParameters, wind: Wind = NO_WIND) -> Aero:
     """Angle of attack, flight-path angle, lift, drag and aerodynamic moment at ``state`` in ``wind = (w_x, w_z)``.
 
-    ``L``, ``D`` and ``M_a`` as defined after (45) and (47), with (51)-(53), of the airspeed (:func:`airspeed`).
+    ``L``, ``D`` and ``M_a`` as defined after (45) and (47), with (51)-(53), of the airspeed (:func:`airspeed`);
+    :meth:`.core.PlantCore.outputs` computes them.
     """
-    _, _, vx, vz, theta, _ = state.tolist() if isinstance(state, np.ndarray) else map(float, state)
-    vx, vz = airspeed(vx, vz, *wind)
-    alpha = angle_of_attack(vx, vz)
-    qbar_s = 0.5 * p.rho * (vx * vx + vz * vz) * p.S
-    return Aero(
-        alpha,
-        theta - alpha,
-        qbar_s * (p.C_l0 + p.C_la * alpha),
-        qbar_s * (p.C_d0 + p.C_da * alpha),
-        qbar_s * p.l * (p.C_m0 + p.C_ma * alpha),
-    )
+    values = state.tolist() if isinstance(state, np.ndarray) else [float(v) for v in state]
+    out = array("d", _OUTPUTS_ZERO)
+    _core(p, False, values, wind).outputs(out)
+    return Aero(*out[6:])
 
 
 def thrust_forces(theta: float, T_upper: float, T_lower: float, l: float) -> tuple[float, float, float]:
@@ -179,6 +179,13 @@ def thrust_forces(theta: float, T_upper: float, T_lower: float, l: float) -> tup
 FloatRhs = Callable[[float, float, float, float, float, float, float], tuple[float, float, float, float, float, float]]
 
 
+def _core(
+    p: PlantParameters, direct: bool, state: Sequence[float] = _AT_REST, wind: Wind = NO_WIND, h_max: float = 1e-3
+) -> core.PlantCore:
+    """A :class:`.core.PlantCore` of ``p`` at ``state`` in ``wind`` (the one implementation of the maths)."""
+    return core.PlantCore(p.constants, h_max, direct, state, wind)
+
+
 def float_rhs(
     p: PlantParameters, thrust: float | None, f_x: float, f_z: float, m_y: float, wind: Wind = NO_WIND
 ) -> FloatRhs:
@@ -188,33 +195,17 @@ def float_rhs(
     ((44), (45)); with ``thrust = None`` the forces ``f_x``, ``f_z`` (F_Z > 0 up) are held as given. ``m_y``
     is the pitch moment of the thrust (47). The aerodynamics see the airspeed in the held ``wind``
     (:func:`airspeed`, docs/design.md section 10), the kinematics the ground velocity. The parameters are
-    read once, into locals of the closure.
+    read once, into the :class:`.core.PlantCore` the function calls.
     """
-    half_rho, S, l, m, I_y, weight, C_l0, C_la, C_d0, C_da, C_m0, C_ma = p.constants
-    w_x, w_z = float(wind[0]), float(wind[1])
-    cos, sin, atan2 = math.cos, math.sin, math.atan2
+    plant = _core(p, thrust is None)
+    if thrust is None:
+        plant.hold(f_x, f_z, m_y, wind[0], wind[1])
+    else:
+        plant.hold(thrust, 0.0, m_y, wind[0], wind[1])
+    rhs = plant.rhs
 
     def f(_t: float, _x: float, _z: float, vx: float, vz: float, theta: float, q: float) -> tuple:
-        if thrust is None:
-            fx, fz = f_x, f_z
-        else:
-            fx, fz = thrust * cos(theta), thrust * sin(theta)
-        va_x, va_z = vx - w_x, vz - w_z  # airspeed
-        alpha = atan2(va_z + 0.0, va_x + 0.0)
-        qbar_s = half_rho * (va_x * va_x + va_z * va_z) * S
-        lift = qbar_s * (C_l0 + C_la * alpha)
-        drag = qbar_s * (C_d0 + C_da * alpha)
-        m_a = qbar_s * l * (C_m0 + C_ma * alpha)
-        gamma = theta - alpha
-        sg, cg = sin(gamma), cos(gamma)
-        return (
-            vx,
-            vz,
-            (fx - lift * sg - drag * cg) / m,
-            (-fz + weight - lift * cg + drag * sg) / m,
-            q,
-            (m_y - m_a) / I_y,
-        )
+        return rhs(vx, vz, theta, q)
 
     return f
 
@@ -242,6 +233,11 @@ def derivatives(
     return np.array(float_rhs(p, t_u + t_l, 0.0, 0.0, p.l * (t_l - t_u), wind)(0.0, *(float(v) for v in state)))
 
 
+def _advance(plant: core.PlantCore, inputs: list[float], h: float) -> np.ndarray:
+    plant.advance(array("d", inputs), h)
+    return np.array(plant.get_state()[:6])
+
+
 def step(
     state: np.ndarray,
     T_upper: float,
@@ -253,16 +249,14 @@ def step(
 ) -> np.ndarray:
     """Advance ``state`` by ``h`` seconds with the thrusts and the wind held (zero-order hold), by RK4.
 
-    The step is split into ``ceil(h / h_max)`` equal RK4 substeps
-    (:func:`fmus.common.integrate.rk4`): the result depends on the
+    The step is split into ``ceil(h / h_max)`` equal RK4 substeps (as
+    :func:`fmus.common.integrate.rk4`): the result depends on the
     communication step only through the RK4 truncation error of substeps no
     longer than ``h_max``, and only through round-off when every ``h`` is a
-    multiple of ``h_max``. The right-hand side is :func:`float_rhs`
-    (a :class:`~fmus.common.integrate.FloatDerivative`: integrated on floats).
+    multiple of ``h_max``. :meth:`.core.PlantCore.advance` computes it.
     """
-    t_u, t_l = float(T_upper), float(T_lower)
-    f = float_rhs(p, t_u + t_l, 0.0, 0.0, p.l * (t_l - t_u), wind)
-    return rk4(FloatDerivative(f), 0.0, state, h, h_max)
+    plant = _core(p, False, np.asarray(state, dtype=float).tolist(), wind, h_max)
+    return _advance(plant, [float(T_upper), float(T_lower), 0.0, 0.0, 0.0, float(wind[0]), float(wind[1])], h)
 
 
 def step_forces(
@@ -280,5 +274,5 @@ def step_forces(
     The ``direct-forces`` actuation of the ideal-actuation diagnostic: (42), (43), (46) with the
     propellers' (44), (45), (47) replaced by commanded forces, i.e. no thrust realization. Not a vehicle.
     """
-    f = float_rhs(p, None, float(F_X), float(F_Z), float(M_y), wind)
-    return rk4(FloatDerivative(f), 0.0, state, h, h_max)
+    plant = _core(p, True, np.asarray(state, dtype=float).tolist(), wind, h_max)
+    return _advance(plant, [0.0, 0.0, float(F_X), float(F_Z), float(M_y), float(wind[0]), float(wind[1])], h)

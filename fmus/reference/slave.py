@@ -1,12 +1,14 @@
-"""pythonfmu adapter of the reference trajectory: a thin map of FMI onto :mod:`.trajectories`."""
+"""pythonfmu adapter of the reference trajectory: a thin map of FMI onto :class:`.core.ReferenceCore`."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..common.slave import PortSlave
 from .ports import OUTPUTS, PORTS
-from .trajectories import make_trajectory
+from .trajectories import core, reference_core
 
-_OUTPUT_NAMES = tuple(p.name for p in OUTPUTS)  # x_user, z_user, vx_user, vz_user, ax_user, az_user: Sample order
+_OUTPUT_NAMES = tuple(p.name for p in OUTPUTS if p.kind == "Real")  # x_user ... az_user: the core's layout
 
 
 class Reference(PortSlave):
@@ -19,11 +21,13 @@ class Reference(PortSlave):
     def setup(self) -> None:
         search = [self.resources] if self.resources else []
         values = self.values
-        self.trajectory = make_trajectory(str(values["trajectory"]), str(values["trajectory_file"]), search)
+        self.core = reference_core(str(values["trajectory"]), str(values["trajectory_file"]), search)
+        self.out = np.zeros(len(core.OUTPUTS))
         self.time = self.start_time
 
     def evaluate(self) -> None:
-        self.values.update(zip(_OUTPUT_NAMES, map(float, self.trajectory(self.time)), strict=True))
+        self.core.outputs(self.time, self.out)
+        self.values.update(zip(_OUTPUT_NAMES, self.out.tolist(), strict=True))
 
     def advance(self, t: float, h: float) -> None:
         self.time = t + h

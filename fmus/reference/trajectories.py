@@ -31,16 +31,18 @@ the trajectories for ``t >= t0 = 0``; for ``t < 0`` they are held at their
 
 from __future__ import annotations
 
-import bisect
 import csv
 import math
 import os
+from array import array
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import NamedTuple
 
-import numpy as np
+from ..common import native
+
+core = native.load(__package__, "core")
 
 
 class Sample(NamedTuple):
@@ -70,67 +72,47 @@ CSV_REQUIRED = ("time", "x_user", "z_user")
 CSV_OPTIONAL = ("vx_user", "vz_user", "ax_user", "az_user")
 
 #: Time at which the continuous reading of (65) reaches 110 m.
-T_SATURATION_CONTINUOUS = 2.5 + 110.0 / 4.9
+T_SATURATION_CONTINUOUS = core.T_SATURATION_CONTINUOUS
+#: Blend durations of :func:`state_tracking_c1` [s]: the x corners last as long as the repeated
+#: branch [2.5, 5) of (65); the z corners last 1 s.
+BLEND_X = core.BLEND_X
+BLEND_Z = core.BLEND_Z
+#: The kind of :class:`.core.ReferenceCore` of each item of the FMU's ``trajectory``.
+KINDS = {
+    STATE_TRACKING: core.STATE_TRACKING,
+    STATE_TRACKING_CONTINUOUS: core.STATE_TRACKING_CONTINUOUS,
+    STATE_TRACKING_C1: core.STATE_TRACKING_C1,
+    OUTPUT_TRACKING: core.OUTPUT_TRACKING,
+    CSV: core.CSV,
+}
+_EMPTY = array("d")
+_SAMPLE_ZERO = (0.0,) * len(core.OUTPUTS)
 
 
-def _sample(x: float, z: float, vx: float, vz: float) -> Sample:
-    """A piecewise-linear sample (zero accelerations); ``+ 0.0`` turns ``-0.0`` (e.g. ``-0.4 * 0``) into 0."""
-    return Sample(x + 0.0, z + 0.0, vx + 0.0, vz + 0.0, 0.0, 0.0)
-
-
-def _z_state_tracking(t: float) -> tuple[float, float]:
-    """``(z_user, d z_user / dt)`` of (65)."""
-    if t < 0.0:
-        return 0.0, 0.0
-    if t < 5.0:
-        return -0.4 * t, -0.4
-    if t < 42.0:
-        return -2.0, 0.0
-    if t < 45.0:
-        return -2.0 + 2.0 * (t - 42.0) / 3.0, 2.0 / 3.0
-    return 0.0, 0.0
+def _sampled(trajectory: core.ReferenceCore, t: float) -> Sample:
+    out = array("d", _SAMPLE_ZERO)
+    trajectory.outputs(t, out)
+    return Sample(*out)
 
 
 def state_tracking(t: float) -> Sample:
     """Reference trajectory (65) as printed (jumps of ``x_user`` at t = 2.5 s and 25 s)."""
-    if 2.5 <= t < 25.0:
-        x, vx = 4.9 * t, 4.9
-    elif t >= 25.0:
-        x, vx = 110.0, 0.0
-    else:
-        x, vx = 0.0, 0.0
-    z, vz = _z_state_tracking(t)
-    return _sample(x, z, vx, vz)
+    return _sampled(_STATE_TRACKING, t)
 
 
 def state_tracking_continuous(t: float) -> Sample:
     """Continuous reading of (65): ``x_user = min(4.9 (t - 2.5), 110)`` for t >= 2.5 s, 0 before; z as (65)."""
-    if t < 2.5:
-        x, vx = 0.0, 0.0
-    else:
-        ramp = 4.9 * (t - 2.5)
-        x, vx = (ramp, 4.9) if ramp < 110.0 else (110.0, 0.0)
-    z, vz = _z_state_tracking(t)
-    return _sample(x, z, vx, vz)
-
-
-#: Blend durations of :func:`state_tracking_c1` [s]: the x corners last as long as the repeated
-#: branch [2.5, 5) of (65); the z corners last 1 s.
-BLEND_X = 2.5
-BLEND_Z = 1.0
+    return _sampled(_STATE_TRACKING_CONTINUOUS, t)
 
 
 @lru_cache(maxsize=32)
-def _polyline(knots: tuple[tuple[float, float], ...]) -> tuple[list[float], list[float], list[float]]:
-    """Knot times, values and the slope of each segment (0 before the first and after the last knot)."""
-    ts = [k[0] for k in knots]
-    ys = [k[1] for k in knots]
-    slopes = [0.0] + [(ys[i + 1] - ys[i]) / (ts[i + 1] - ts[i]) for i in range(len(ts) - 1)] + [0.0]
-    return ts, ys, slopes
+def _polyline(knots: tuple[tuple[float, float], ...], blend: float) -> array:
+    """The table of :func:`.core.blended` (knots, values and the slope of each segment)."""
+    return array("d", core.polyline_table(knots, blend))
 
 
 def blended_polyline(t: float, knots: Sequence[tuple[float, float]], blend: float) -> tuple[float, float, float]:
-    """``(y, dy/dt, d2y/dt2)`` of the polyline through ``knots`` with its corners rounded.
+    """``(y, dy/dt, d2y/dt2)`` of the polyline through ``knots`` with its corners rounded (:func:`.core.blended`).
 
     The polyline is constant before the first and after the last knot. Each
     corner at ``t_i > 0`` is replaced, on ``[t_i - blend/2, t_i + blend/2]``, by
@@ -138,19 +120,9 @@ def blended_polyline(t: float, knots: Sequence[tuple[float, float]], blend: floa
     change of slope divided by ``blend``); a corner at ``t = 0`` is kept, since
     the trajectory starts there. The result is continuously differentiable.
     """
-    ts, ys, slopes = _polyline(tuple(knots))
-    for i, tc in enumerate(ts):
-        s = t - (tc - blend / 2.0)
-        if tc > 0.0 and 0.0 <= s < blend:
-            acc = (slopes[i + 1] - slopes[i]) / blend
-            y0 = ys[i] - slopes[i] * blend / 2.0
-            return y0 + slopes[i] * s + 0.5 * acc * s * s, slopes[i] + acc * s, acc
-    k = bisect.bisect_right(ts, t)
-    if k == 0:
-        return ys[0], 0.0, 0.0
-    if k == len(ts):
-        return ys[-1], 0.0, 0.0
-    return ys[k - 1] + slopes[k] * (t - ts[k - 1]), slopes[k], 0.0
+    out = array("d", _SAMPLE_ZERO)
+    core.blended(t, _polyline(tuple(knots), float(blend)), 0, out, 0)
+    return out[0], out[2], out[4]
 
 
 def state_tracking_c1(t: float) -> Sample:
@@ -162,32 +134,24 @@ def state_tracking_c1(t: float) -> Sample:
     over :data:`BLEND_X` = 2.5 s (+-1.96 m/s2; x starts moving at 1.25 s), z
     corners over :data:`BLEND_Z` = 1 s. The corner of z at t = 0 is kept.
     """
-    if t < 0.0:
-        return Sample(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    x, vx, ax = blended_polyline(t, ((2.5, 0.0), (T_SATURATION_CONTINUOUS, 110.0)), BLEND_X)
-    z, vz, az = blended_polyline(t, ((0.0, 0.0), (5.0, -2.0), (42.0, -2.0), (45.0, 0.0)), BLEND_Z)
-    return Sample(x + 0.0, z + 0.0, vx + 0.0, vz + 0.0, ax + 0.0, az + 0.0)
+    return _sampled(_STATE_TRACKING_C1, t)
 
 
 def output_tracking(t: float) -> Sample:
     """Reference trajectory (67) as printed (steps of ``z_user`` at t = 10 s and of ``x_user`` at t = 30 s)."""
-    if t < 30.0:
-        x, vx = 0.0, 0.0
-    elif t < 32.0:
-        x, vx = 13.0, 0.0
-    elif t < 52.0:
-        x, vx = 13.0 + 10.0 * (t - 32.0), 10.0
-    else:
-        x, vx = 213.0, 0.0
-    if t < 10.0:
-        z, vz = 0.0, 0.0
-    elif t < 72.0:
-        z, vz = -4.0, 0.0
-    elif t < 82.0:
-        z, vz = -4.0 + 0.4 * (t - 72.0), 0.4
-    else:
-        z, vz = 0.0, 0.0
-    return _sample(x, z, vx, vz)
+    return _sampled(_OUTPUT_TRACKING, t)
+
+
+def analytic_core(name: str) -> core.ReferenceCore:
+    """A new :class:`.core.ReferenceCore` of the analytic trajectory ``name`` (one of :data:`NAMES`)."""
+    kind = KINDS[name]
+    return core.ReferenceCore(kind, array("d", core.c1_table()) if kind == core.STATE_TRACKING_C1 else _EMPTY)
+
+
+_STATE_TRACKING = analytic_core(STATE_TRACKING)
+_STATE_TRACKING_CONTINUOUS = analytic_core(STATE_TRACKING_CONTINUOUS)
+_STATE_TRACKING_C1 = analytic_core(STATE_TRACKING_C1)
+_OUTPUT_TRACKING = analytic_core(OUTPUT_TRACKING)
 
 
 ANALYTIC: dict[str, Trajectory] = {
@@ -206,28 +170,22 @@ class CsvTrajectory:
     (0 outside the table and at its last time) and accelerations are 0, unless
     the table has the columns ``vx_user``, ``vz_user``, ``ax_user``, ``az_user``:
     each of those present is interpolated (and held outside the range) instead.
+    Interpolation is ``numpy.interp``'s, computed by :class:`.core.ReferenceCore` on :attr:`table`.
     """
 
     time: tuple[float, ...]
     x: tuple[float, ...]
     z: tuple[float, ...]
     extra: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    #: The flat table of :func:`.core.csv_table`.
+    table: array = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "table", array("d", core.csv_table(self.time, self.x, self.z, dict(self.extra))))
+        object.__setattr__(self, "_core", core.ReferenceCore(core.CSV, self.table))
 
     def __call__(self, t: float) -> Sample:
-        times = self.time
-        x = float(np.interp(t, times, self.x))
-        z = float(np.interp(t, times, self.z))
-        i = bisect.bisect_right(times, t) - 1
-        if 0 <= i < len(times) - 1:
-            dt = times[i + 1] - times[i]
-            vx = (self.x[i + 1] - self.x[i]) / dt
-            vz = (self.z[i + 1] - self.z[i]) / dt
-        else:
-            vx = vz = 0.0
-        out = {"vx_user": vx, "vz_user": vz, "ax_user": 0.0, "az_user": 0.0}
-        for name, column in self.extra:
-            out[name] = float(np.interp(t, times, column))
-        return Sample(x, z, out["vx_user"], out["vz_user"], out["ax_user"], out["az_user"])
+        return _sampled(self._core, t)  # type: ignore[attr-defined]
 
 
 def _columns_found(header: Sequence[str]) -> str:
@@ -370,3 +328,11 @@ def make_trajectory(name: str, file: str = "", search_dirs: Sequence[str | os.Pa
             f"{CSV!r} to fly the file, or leave trajectory_file empty"
         )
     return ANALYTIC[name]
+
+
+def reference_core(name: str, file: str = "", search_dirs: Sequence[str | os.PathLike[str]] = ()) -> core.ReferenceCore:
+    """A new :class:`.core.ReferenceCore` of the trajectory :func:`make_trajectory` makes (its refusals too)."""
+    trajectory = make_trajectory(name, file, search_dirs)
+    if isinstance(trajectory, CsvTrajectory):
+        return core.ReferenceCore(core.CSV, trajectory.table)
+    return analytic_core(name)
