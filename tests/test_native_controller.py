@@ -1,0 +1,172 @@
+"""The controller's hot core (fmus/controller/core.py, held_core.py): compiled and Python to the bit, and RK4.
+
+- The compiled core and the same source run as Python give the same outputs and states, to the bit, step by
+  step, when driven by the plant and reference of a V.A run (joint barrier, split barrier with a block K_g and
+  the lyapunov row, classical MRAC; 1 ms and 5 ms steps, so one and several RK4 substeps).
+- The core's step is classical RK4 of the laws at one point (:meth:`BlockLaws.rates`, the laws as written) with
+  e and eps from the exact solutions of (3), (31), to round-off, for every law and structure.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from array import array
+
+import numpy as np
+import pytest
+
+from cosim import runner
+from cosim.bench.floor import run_floor
+from fmus.common import native
+from fmus.controller import hot, state_tracking
+from fmus.controller.laws import BarrierViolation
+from fmus.controller.parameters import ControllerParams
+from fmus.controller.state_tracking import BUFFER, INPUTS, StateTrackingController
+
+PLANT = dict(x=0.3, z=-0.2, vx=2.0, vz=-0.5, theta=1.3, q=0.1)
+REF = dict(x_user=1.0, z_user=-0.5, vx_user=0.5, vz_user=-0.1, ax_user=0.0, az_user=0.2)
+X_REF0 = {f"x_ref0[{i + 1}]": v for i, v in enumerate([1.3, 0.1, 0.3, -0.2, 2.0, -0.5])}
+
+VARIANTS = {
+    "mrac-pp": ("mrac-pp", {}),
+    "split-block-lyapunov": (
+        "mrac-pp",
+        {"barrier": "split", "K_g_structure": "block", "pp_gradient": "lyapunov", "kappa_inner": 2.0},
+    ),
+    "mrac": ("mrac", {}),
+}
+
+
+@pytest.fixture(scope="module")
+def va_inputs() -> np.ndarray:
+    """The controller's inputs (INPUTS order) of 2 s of V.A (mrac-pp, reproduction preset) at 1 ms, per step."""
+    run = runner.prepare(scenario="state-tracking", law="mrac-pp", stop_time=2.0, step=0.001)
+    res = run_floor(run.system, run.stop_time, run.step)
+    assert res.completed
+    names = [f"plant.{n}" for n in INPUTS[:6]] + [f"reference.{n}" for n in INPUTS[6:]]
+    return np.column_stack([np.asarray(res[n], float) for n in names])
+
+
+def _python_controller(monkeypatch: pytest.MonkeyPatch, params: ControllerParams) -> StateTrackingController:
+    with monkeypatch.context() as m:
+        m.setattr(state_tracking, "held_core", native.load_python("fmus.controller", "held_core"))
+        m.setattr(state_tracking, "core", native.load_python("fmus.controller", "core"))
+        c = StateTrackingController(params)
+    assert not native.compiled(sys.modules[type(c.core).__module__])
+    return c
+
+
+@pytest.mark.parametrize("h", [0.001, 0.005])
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_compiled_core_equals_python_core_to_the_bit(
+    monkeypatch: pytest.MonkeyPatch, va_inputs: np.ndarray, variant: str, h: float
+) -> None:
+    if not native.compiled(hot.core):
+        pytest.skip(f"the controller's core is not compiled here: {native.STATUS.get('fmus.controller.core')}")
+    law, extra = VARIANTS[variant]
+    params = ControllerParams.paper(law=law, **extra)
+    fast, slow = StateTrackingController(params), _python_controller(monkeypatch, params)
+    assert native.compiled(sys.modules[type(fast.core).__module__])
+    outs = [array("d", bytes(8 * len(BUFFER))) for _ in range(2)]
+    stride = round(h / 0.001)
+    t, steps, refused = 0.0, 0, []
+    for row in va_inputs[::stride][:400]:
+        inp = array("d", row.tolist())
+        for c, out in zip((fast, slow), outs, strict=True):
+            c.outputs_into(t, inp, out)
+        assert outs[0].tobytes() == outs[1].tobytes(), f"outputs differ at t = {t}"
+        messages = []
+        for c in (fast, slow):
+            try:
+                c.advance(t, h)
+            except BarrierViolation as exc:
+                messages.append(str(exc))
+        if messages:  # both refuse the same step with the same message
+            assert len(messages) == 2 and messages[0] == messages[1]
+            refused.append(t)
+            break
+        for a, b in ((fast.k, slow.k), (fast.x_ref, slow.x_ref), (fast.e_tr, slow.e_tr)):
+            assert a.tobytes() == b.tobytes(), f"states differ after t = {t}"
+        t += h
+        steps += 1
+    assert steps >= 100, (steps, refused)
+    assert np.max(np.abs(fast.k)) > 0.0  # the gains moved
+    if law == "mrac-pp":
+        assert np.max(np.abs(fast.gains[2] - slow.laws.initial_gains(slow.design, params)[27:].reshape(6, 3))) > 0.0
+
+
+def _rk4(rate, k0: np.ndarray, n: int, dt: float) -> np.ndarray:
+    """Increment of k over n substeps by RK4, ``rate(k, j)`` at stage point j = 0 .. 2n (accumulated apart)."""
+    d = np.zeros_like(k0)
+    for i in range(n):
+        a, m, b = 2 * i, 2 * i + 1, 2 * i + 2
+        k1 = rate(k0 + d, a)
+        k2 = rate(k0 + d + 0.5 * dt * k1, m)
+        k3 = rate(k0 + d + 0.5 * dt * k2, m)
+        k4 = rate(k0 + d + dt * k3, b)
+        d = d + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return d
+
+
+STATE_CASES = [
+    ("mrac", {}),
+    ("mrac-pp", {}),
+    ("mrac-pp", {"pp_gradient": "lyapunov"}),
+    ("mrac-pp", {"K_g_structure": "block"}),
+    ("mrac-pp", {"barrier": "split", "K_g_structure": "block", "kappa_inner": 0.2}),
+]
+
+
+@pytest.mark.parametrize("h", [0.001, 0.005])
+@pytest.mark.parametrize(("law", "extra"), STATE_CASES, ids=lambda v: str(v))
+def test_core_step_is_rk4_of_the_rates(law: str, extra: dict, h: float) -> None:
+    c = StateTrackingController(
+        ControllerParams.paper(law=law, x_ref0_source="parameter", K_hat0_scale=1.0, **X_REF0, **extra)
+    )
+    c.start(0.0, PLANT)
+    rng = np.random.default_rng(0)
+    c.x_ref = c.x_ref + rng.normal(0, 0.002, 6)
+    c.e_tr = rng.normal(0, 0.002, 6)
+    c.k = c.k + rng.normal(0, 0.3, 45) * np.concatenate((np.ones(27), c.laws.mask.ravel()))
+    c.outputs(0.0, PLANT, REF)
+    x_p, r, pi_in, pi_out = (np.array(v) for v in c._hold)
+    n = math.ceil(h / 1e-3 - 1e-9)
+    dt = h / n
+    taus = np.arange(2 * n + 1) * dt / 2
+    x_ref0, e_tr0, k0 = c.x_ref, c.e_tr, c.k.copy()
+    E = [x_p - c._ref.step(x_ref0, tau, r) for tau in taus]
+    EPS = [e - (c._tr.step(e_tr0, tau) if c.laws.pp else e_tr0) for e, tau in zip(E, taus, strict=True)]
+    want = _rk4(lambda k, j: c.laws.rates(k, E[j], EPS[j], pi_in, pi_out), k0, n, dt)
+    c.advance(0.0, h)
+    got = c.k - k0  # to the ulps of the gains the increment was added to (K_g(t0) = K_e / 2 is ~1e3)
+    scale = np.max(np.abs(want))
+    assert scale > 0.0
+    assert np.all(np.abs(got - want) <= 1e-12 * scale + 2.0 * np.spacing(np.abs(c.k))), np.max(np.abs(got - want))
+    if c.laws.pp:  # K_g moved too, and by the rank-one RK4, not only K_hat
+        assert np.max(np.abs(want[27:])) > 1e-6 * scale
+    np.testing.assert_allclose(c.x_ref, c._ref.step(x_ref0, h, r), rtol=1e-13, atol=1e-15)  # (3) exactly
+    e_tr = c._tr.step(e_tr0, h) if c.laws.pp else e_tr0
+    np.testing.assert_allclose(c.e_tr, e_tr, rtol=1e-12, atol=1e-17)  # (31) exactly (e_tr held for mrac)
+    assert c.t == h and not c.holding
+
+
+def test_buffer_api_equals_the_dict_api() -> None:
+    """outputs_into writes OUTPUTS, e~ = [0_3; e], the branch of (58) and the loops' h_e in BUFFER order."""
+    c = StateTrackingController(ControllerParams.paper(barrier="split", K_g_structure="block", kappa_inner=0.2))
+    d = StateTrackingController(ControllerParams.paper(barrier="split", K_g_structure="block", kappa_inner=0.2))
+    inp = array("d", [*(PLANT[k] for k in INPUTS[:6]), *(REF[k] for k in INPUTS[6:])])
+    out = array("d", bytes(8 * len(BUFFER)))
+    for t in (0.0, 0.001):
+        c.outputs_into(t, inp, out)
+        want = d.outputs(t, PLANT, REF)
+        got = dict(zip(BUFFER, out.tolist(), strict=True))
+        assert {k: got[k] for k in want} == want
+        assert [got[f"e_tilde[{i + 1}]"] for i in range(9)] == [0.0] * 3 + [
+            want[k] for k in state_tracking.ERROR_OUTPUTS
+        ]
+        c.advance(t, 0.001)
+        d.advance(t, 0.001)
+    short = array("d", bytes(8 * 25))  # only OUTPUTS: the rest is not written
+    c.outputs_into(0.002, inp, short)
+    assert short.tolist() == list(d.outputs(0.002, PLANT, REF).values())[:25]
