@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Create .venv from requirements.lock (exact versions, hashes checked, pip's cache off) and install the
-# project into it. The venv is rebuilt from scratch whenever the lock or the Python changes, so that it
-# holds exactly the locked packages; TAILSITTER_FRESH_VENV=1 rebuilds it in any case (CI does).
+# project into it; the install compiles the models' hot modules in place (setup.py), then a line on stderr
+# names each hot module that runs as Python. The venv is rebuilt from scratch whenever the lock or the Python
+# changes, so that it holds exactly the locked packages; TAILSITTER_FRESH_VENV=1 rebuilds it in any case (CI does).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
@@ -27,6 +28,8 @@ else
   # Same lock, same Python: only the project itself (its metadata may have changed).
   PIP_NO_CACHE_DIR=1 .venv/bin/python -m pip install -q --no-deps --no-build-isolation -e .
 fi
+# The hot modules: compiled by the install (setup.py, whose own lines pip -q keeps quiet); say which run as Python.
+.venv/bin/python -m fmus.packaging.native --check >/dev/null
 # ecos (ecospy, a test dependency) loads Debian's libtbb12: install it once, quietly, when missing.
 if command -v dpkg >/dev/null 2>&1 && ! dpkg -s libtbb12 >/dev/null 2>&1; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
