@@ -58,7 +58,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 
 
 def cmd_campaign_report(args: argparse.Namespace) -> int:
-    from .kernel import TailsitterError
+    from .imports import TailsitterError
     from .report import write_report
 
     out = Path(args.dir)

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .guard import row_refusal
-from .kernel import TailsitterError
+from .imports import TailsitterError
 from .store import CampaignStore
 from .tasks import TaskResult
 

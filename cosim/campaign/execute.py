@@ -33,7 +33,7 @@ from typing import Any
 from .collect import CampaignRun, Watch, collect
 from .defaults import WORKER_TIMEOUT
 from .guard import worker_identity, worker_refusal
-from .kernel import TailsitterError, builds_needed, record
+from .imports import TailsitterError, builds_needed, record
 from .sampling import NOMINAL_ID, draw_samples, nominal_values
 from .spec import CampaignSpec
 from .store import CampaignStore, task_filename

@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from ..paper import axis_limits
-from .kernel import DEG, new_figure, save
+from .imports import DEG, new_figure, save
 from .sampling import NOMINAL_ID
 from .stats import ecdf, spearman
 from .ticks import set_log_ticks

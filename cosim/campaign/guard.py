@@ -14,7 +14,7 @@ import os
 from collections.abc import Mapping
 from typing import Any
 
-from .kernel import code_digest, package_versions
+from .imports import code_digest, package_versions
 
 
 def worker_identity(dask_worker: Any = None) -> dict[str, object]:

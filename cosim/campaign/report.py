@@ -17,7 +17,7 @@ import pandas as pd
 
 from . import figures
 from .distributions import Distribution
-from .kernel import TailsitterError
+from .imports import TailsitterError
 from .sampling import NOMINAL_ID, nominal_values
 from .spec import CampaignSpec
 from .stats import QUANTILE_METRICS, QUANTILES, Violation, quantiles, spearman, strongest_pair, violation

@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from .distributions import KINDS, SCALES, Distribution
-from .kernel import DISTURBANCE_KEYS, WIND_MODES, Disturbances, TailsitterError, runner, scenarios
+from .imports import DISTURBANCE_KEYS, WIND_MODES, Disturbances, TailsitterError, runner, scenarios
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -34,7 +34,7 @@ from typing import BinaryIO
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .kernel import TailsitterError, record
+from .imports import TailsitterError, record
 from .spec import CampaignSpec, spec_toml
 from .tasks import TRAJECTORY, TaskResult
 

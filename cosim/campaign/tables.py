@@ -20,7 +20,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from .kernel import TailsitterError
+from .imports import TailsitterError
 from .sampling import NOMINAL_ID
 from .spec import CampaignSpec, load_spec
 from .store import RESULTS, TRAJ_PREFIX, TRAJECTORIES, CampaignStore, row_schema

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .kernel import (
+from .imports import (
     Disturbances,
     FmuError,
     Results,

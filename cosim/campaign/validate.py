@@ -14,7 +14,7 @@ from collections.abc import Callable
 from fmus.common.ports import INPUT, PARAMETER, Port
 from fmus.packaging.catalog import find
 
-from .kernel import PRESETS, System, TailsitterError, TimeGrid, runner, scenarios, split_name
+from .imports import PRESETS, System, TailsitterError, TimeGrid, runner, scenarios, split_name
 from .spec import CampaignSpec, SpecError, key_path
 from .tasks import prepare_run
 

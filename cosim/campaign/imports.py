@@ -1,7 +1,8 @@
 """Everything the campaign package takes from the rest of ``cosim``, in one module.
 
-Re-pointing the campaigns at a rearranged kernel is an edit of these imports only: the rest of
-:mod:`cosim.campaign` imports from here. The simulation itself is called in one function,
+Re-pointing the campaigns at a rearranged ``cosim`` is an edit of these imports only (the module is not named after the
+co-simulation kernel, :mod:`cosim.core.kernel`, which it does not re-export): the rest of :mod:`cosim.campaign` imports
+from here. The simulation itself is called in one function,
 :func:`cosim.campaign.tasks.run_task` (``runner.prepare``, ``runner.simulate``, ``runner.run_metrics``).
 """
 
