@@ -1,30 +1,43 @@
-"""The controller's hot modules (:mod:`.held_core`, :mod:`.core`), loaded so that both run the same way.
+"""The controller's hot modules (:mod:`.held_core`, :mod:`.core`, :mod:`.output_core`), loaded to run alike.
 
-The compiled core cimports the compiled barrier step (reads its C attributes without Python calls), so the two
-are compiled together or run as Python together: when :mod:`.held_core` runs as Python (``TAILSITTER_NATIVE=0``,
-no or a stale extension), :mod:`.core` runs as Python too, for the same reason (recorded in
-:data:`fmus.common.native.STATUS`); when :mod:`.core` runs as Python or its extension refuses the barrier's
-(built from another ``held_core.pxd``: Cython checks the size of the type), both run as Python.
+The compiled cores cimport the compiled barrier step (they read its C attributes without Python calls), so
+they are compiled together or run as Python together: when :mod:`.held_core` runs as Python
+(``TAILSITTER_NATIVE=0``, no or a stale extension) the cores run as Python too, for the same reason (recorded
+in :data:`fmus.common.native.STATUS`); when a core runs as Python, or its extension refuses the barrier's
+(built from another ``held_core.pxd``: Cython checks the size of the type), every one runs as Python.
 """
 
 from __future__ import annotations
 
+from types import ModuleType
+
 from ..common import native
 
-_BARRIER, _CORE = f"{__package__}.held_core", f"{__package__}.core"
+_PACKAGE = __package__ or "fmus.controller"
+_CORES = ("core", "output_core")
 
-held_core = native.load(__package__, "held_core")
-core = None
-if native.compiled(held_core):
-    try:
-        core = native.load(__package__, "core")
-    except ValueError as exc:  # "BarrierStep size changed": built against another held_core.pxd
-        native.STATUS[_CORE] = f"its extension did not load beside held_core's: {exc}"
-        native.LOG.warning("%s runs as Python: %s", _CORE, native.STATUS[_CORE])
-    if core is None or not native.compiled(core):  # a Python core reads attributes only a Python barrier has
-        native.STATUS[_BARRIER] = f"as {_CORE}: {native.STATUS[_CORE]}"
-        held_core = native.load_python(__package__, "held_core")
-else:  # the compiled core would not load beside a Python barrier step
-    native.STATUS[_CORE] = native.STATUS[_BARRIER]
-if core is None:
-    core = native.load_python(__package__, "core")
+
+def _load() -> tuple[ModuleType, ModuleType, ModuleType]:
+    barrier = native.load(_PACKAGE, "held_core")
+    why = None if native.compiled(barrier) else native.STATUS[f"{_PACKAGE}.held_core"]
+    loaded: dict[str, ModuleType] = {}
+    for name in _CORES if why is None else ():
+        try:
+            loaded[name] = native.load(_PACKAGE, name)
+        except ValueError as exc:  # "BarrierStep size changed": built against another held_core.pxd
+            native.STATUS[f"{_PACKAGE}.{name}"] = f"its extension did not load beside held_core's: {exc}"
+        if name not in loaded or not native.compiled(loaded[name]):
+            why = f"as {_PACKAGE}.{name}: {native.STATUS[f'{_PACKAGE}.{name}']}"
+            break
+    if why is None:
+        return barrier, loaded["core"], loaded["output_core"]
+    (native.LOG.info if why.startswith(native.ENV) else native.LOG.warning)(
+        "the controller's hot modules run as Python: %s", why
+    )
+    for name in ("held_core", *_CORES):
+        native.STATUS[f"{_PACKAGE}.{name}"] = why
+    python = [native.load_python(_PACKAGE, name) for name in ("held_core", *_CORES)]
+    return python[0], python[1], python[2]
+
+
+held_core, core, output_core = _load()

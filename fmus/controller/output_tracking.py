@@ -10,7 +10,8 @@ Internal states: s (the integral of C_p x_p - y_cmd), x~_ref (13), e~_tr (41) an
 (s is linear in time, (13) and (41) by matrix exponentials: A~_transient has eigenvalues at -10^4, which no
 explicit scheme at these steps could follow), and the gains are integrated by RK4 on substeps of at most
 h_max_ctrl with e~(tau) = x(tau) - x~_ref(tau) re-evaluated at every stage (:mod:`.held_step`: e~ and eps~
-at the stage points are linear in w = [x_p; s; x_p - x_p(t0); x~_ref(t_k); e~_tr(t_k); y_cmd]).
+at the stage points are linear in w = [x_p; s; x_p - x_p(t0); x~_ref(t_k); e~_tr(t_k); y_cmd]). The step itself
+is the hot module :mod:`.output_core` (with :mod:`.held_core`), on flat buffers, as for state tracking.
 
 y in e_y,I (parameter ``output_y``): "physical" y = C_p x_p, so e_y,I = s; "model" y = C_p x_p +
 D_p (u + Theta^T Phi) as (2). For the plant (1), B_p (u + Theta^T Phi) = x_p' - A_p x_p, so
@@ -20,27 +21,29 @@ e_y,I = s + D_p B_p^+ (x_p - x_p(t0)), exact, with no derivative.
 
 from __future__ import annotations
 
-import math
+from array import array
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from ..common.integrate import substeps
-from .baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
-from .command_pitch import command_pitch_branch, pitch_of_branch
 from .extended_design import build_design, pitch_dead_zone_center
 from .held_step import StageForms, rk4_weights, stage_times
+from .hot import held_core, output_core
 from .laws import BarrierViolation
 from .output_design import OUTPUT_ROWS
 from .output_laws import OutputLaws, unpack_output
 from .output_parameters import OutputParams
 from .reference_model import HeldInputStepper
-from .regressors import phi_inner, phi_outer
-from .state_tracking import ERROR_OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, _read, plant_vector
+from .state_tracking import INPUTS, OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, _read, _Transitions, plant_vector
 
 _ROWS = list(OUTPUT_ROWS)
 E_TILDE_OUTPUTS = tuple(f"e_tilde[{i + 1}]" for i in range(9))
 E_I_OUTPUTS = tuple(f"e_I[{i + 1}]" for i in range(3))
+#: The output buffer of :meth:`OutputTrackingController.outputs_into`.
+BUFFER = (*OUTPUTS, *E_TILDE_OUTPUTS, "theta_cmd_branch", *E_I_OUTPUTS)
+# Return codes of output_core.OutputCore.advance (C constants of the compiled core).
+_OK, _VIOLATION, _NOT_HOLDING, _BAD_STEP, _NO_TRANSITION, _NO_ROOM = range(6)
 
 
 def integral_trim(K_LQR: np.ndarray, x_p: np.ndarray) -> np.ndarray:
@@ -54,82 +57,137 @@ def integral_trim(K_LQR: np.ndarray, x_p: np.ndarray) -> np.ndarray:
 class OutputTrackingController:
     """Pure-Python controller of Sec IV.E with the laws of Thm II.2 ("mrac-output") or III.2 ("mrac-pp-output").
 
-    Same protocol as :class:`.state_tracking.StateTrackingController`: :meth:`start`, :meth:`outputs` at each
-    communication point, then :meth:`advance`. Only x_user and z_user of the reference are read.
+    Same protocol as :class:`.state_tracking.StateTrackingController`: :meth:`start`, :meth:`outputs` (or
+    :meth:`outputs_into`) at each communication point, then :meth:`advance`. Only x_user and z_user of the
+    reference are read. The state lives in :attr:`core`.
     """
 
     def __init__(self, params: OutputParams | None = None) -> None:
         self.params = p = params if params is not None else OutputParams.paper()
         self.design = d = build_design(p)
-        self.laws = OutputLaws(d, p)
+        self.laws = laws = OutputLaws(d, p)
         c = p.common
         self._ref = HeldInputStepper(d.A_ref, d.B_tilde_ref)
         self._tr = HeldInputStepper(d.A_transient)
-        self._weight = pitch_dead_zone_center(p)  # m g: (58) as printed
         self._trim = d.x_trim  # 0 for the paper's design: x_p as is
-        self._theta_trim = float(d.x_trim[0])
         self._theta_ref = d.theta_reference  # None: (13) is driven by theta_cmd (58), as printed
-        self._aero_hat = (c.rho_hat, c.S_hat, c.l, c.C_l0_hat, c.C_la_hat, c.C_d0_hat, c.C_da_hat)
-        self._aero_hat += (c.C_m0_hat, c.C_ma_hat)
         self._feed = p.D_p @ np.linalg.pinv(d.B_p) if p.output_y == "model" else None
         # x = [e_y,I; x_p - x_trim] (12) = [s + feed (x_p - x_p(t0)); x_p - x_trim]
-        # from [x_p - x_trim; s; x_p - x_p(t0)]
+        # from [x_p - x_trim; s; x_p - x_p(t0)] (the reference formula of _stage_matrix)
         self._x_of = np.zeros((9, 15))
         self._x_of[3:, :6], self._x_of[:3, 6:9] = np.eye(6), np.eye(3)
         if self._feed is not None:
             self._x_of[:3, 9:] = self._feed
-        # e~ -> [M~ e~; the blocks of Fig 9 times e~]
-        self._M_norms = np.zeros((18, 9))
-        self._M_norms[:9] = d.M
-        self._M_norms[12:14, 3:5], self._M_norms[14:, 5:] = d.M[3:5, 3:5], d.M[5:, 5:]
-        self._forms: dict[tuple[float, int], tuple[np.ndarray, float, StageForms | None]] = {}
-        self.k = self.laws.initial_gains(d, p)
-        self.t = 0.0
-        self.s = np.zeros(3)
-        self.x_p0 = np.zeros(6)
-        self.x_ref = np.zeros(9)
-        self.e_tr = np.zeros(9)
+        self._stage: dict[tuple[float, int], tuple[np.ndarray, float, StageForms | None]] = {}
+        self._points = 3  # stage points the barrier's work buffer holds (2 n + 1)
+        PB, MB = laws.P_tr @ laws.B, laws.M @ laws.B
+        shape = [0, 9, 0, 3, 0, 0, 0, 0, 0, 9, 0, 3, 0, 0, 0, 0, 0, 0]
+        mats = np.concatenate([np.ravel(a) for a in (laws.M, laws.P_tr, PB, MB, laws.Gamma_g)])
+        mats = np.concatenate((mats, laws._inverse_Gamma_g))
+        flags = [int(laws.form == "lyapunov"), 1, 1]
+        barrier = held_core.BarrierStep(9, 3, flags, shape, [laws.level], array("d", mats), self._work(3))
+        feed = np.zeros((3, 6)) if self._feed is None else self._feed
+        consts = [
+            *(c.rho_hat, c.S_hat, c.l, c.C_l0_hat, c.C_la_hat, c.C_d0_hat, c.C_da_hat, c.C_m0_hat, c.C_ma_hat),
+            *(pitch_dead_zone_center(p), c.eps_X, c.eps_Z, c.g, laws.level),
+            *(0.0 if self._theta_ref is None else float(self._theta_ref), float(d.x_trim[0]), laws.sign),
+        ]
+        parts = (d.K_LQR, feed, d.x_trim, d.M, laws.PyB, laws.Gamma, laws.K_e)
+        core_mats = np.concatenate([np.ravel(np.asarray(a, float)) for a in parts])
+        flags = [int(laws.pp), int(self._feed is not None), int(self._theta_ref is not None)]
+        #: The hot core: state and step (:mod:`.output_core`), compiled or as Python.
+        self.core = output_core.OutputCore(flags, array("d", consts), array("d", core_mats), barrier)
+        self._forms = _Transitions(self.core)  # the step lengths the core has the transitions of
+        self._inp = array("d", bytes(8 * len(INPUTS)))
+        self._out = array("d", bytes(8 * len(BUFFER)))
+        self._state = array("d", bytes(8 * 84))
         self.started = False
-        self.advanced = False
-        self._hold: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.k = laws.initial_gains(d, p)
+        self.t = 0.0
+
+    def _work(self, points: int) -> array:
+        return array("d", bytes(8 * (3 * 9 + 2 * 3 + 6) * points))
 
     # ------------------------------------------------------------------ state
+    def _get(self, lo: int, hi: int) -> np.ndarray:
+        self.core.save(self._state)
+        return np.array(self._state[lo:hi])
+
+    def _set(self, lo: int, hi: int, value: np.ndarray) -> None:
+        self.core.save(self._state)
+        self._state[lo:hi] = array("d", np.asarray(value, float).ravel().tolist())
+        self.core.load(self._state)
+
     @property
     def k(self) -> np.ndarray:
         """The flat gain vector [K~, K~_g] (row-major; a read-only copy: assign to set it)."""
-        k = self._K.ravel().copy()
+        k = self._get(27, 84)
         k.flags.writeable = False  # c.k[i] = v would change a copy only: refused instead of lost
         return k
 
     @k.setter
     def k(self, value: np.ndarray) -> None:
-        self._K = np.array(value, float).reshape(19, 3)
-        self._gains_moved()
+        self._set(27, 84, value)
 
-    def _gains_moved(self) -> None:
-        self._K_norm = math.sqrt(float(np.vdot(self._K, self._K)))
+    @property
+    def _K(self) -> np.ndarray:
+        """[K~; K~_g] (19 x 3), a copy."""
+        return self.k.reshape(19, 3)
+
+    @property
+    def s(self) -> np.ndarray:
+        """s, the integral of C_p x_p - y_cmd (a copy; assign to set it)."""
+        return self._get(0, 3)
+
+    @s.setter
+    def s(self, value: np.ndarray) -> None:
+        self._set(0, 3, value)
+
+    @property
+    def x_p0(self) -> np.ndarray:
+        """x_p(t0) (a copy; assign to set it)."""
+        return self._get(3, 9)
+
+    @x_p0.setter
+    def x_p0(self, value: np.ndarray) -> None:
+        self._set(3, 9, value)
 
     @property
     def x_ref(self) -> np.ndarray:
         """x~_ref of the reference model (13) (a copy; assign to set it)."""
-        return self._x_ref.copy()
+        return self._get(9, 18)
 
     @x_ref.setter
     def x_ref(self, value: np.ndarray) -> None:
-        self._x_ref = np.array(value, float)
+        self._set(9, 18, value)
 
     @property
     def e_tr(self) -> np.ndarray:
         """e~_tr of the transient model (41) (a copy; assign to set it)."""
-        return self._e_tr.copy()
+        return self._get(18, 27)
 
     @e_tr.setter
     def e_tr(self, value: np.ndarray) -> None:
-        self._e_tr = np.array(value, float)
+        self._set(18, 27, value)
+
+    @property
+    def t(self) -> float:
+        """The time the state is at."""
+        return self.core.t  # type: ignore[no-any-return]
+
+    @t.setter
+    def t(self, value: float) -> None:
+        self.core.t = float(value)
+
+    @property
+    def advanced(self) -> bool:
+        """True once a step was taken (then :meth:`start` is refused)."""
+        return bool(self.core.advanced)
 
     def augmented(self, x_p: np.ndarray) -> np.ndarray:
         """x = [e_y,I; x_p] (12) for the current s and x_p."""
-        e_I = self.s if self._feed is None else self.s + self._feed @ (x_p - self.x_p0)
+        s = self.s
+        e_I = s if self._feed is None else s + self._feed @ (x_p - self.x_p0)
         return np.concatenate((e_I, x_p - self._trim))
 
     def start(self, t0: float, plant_state: Mapping[str, float] | Sequence[float] | np.ndarray) -> None:
@@ -155,12 +213,22 @@ class OutputTrackingController:
                 )
         self.t, self.e_tr = float(t0), e0
         self.started = True
-        self._hold = None
+        self.core.holding = False
 
     @property
     def holding(self) -> bool:
         """True once :meth:`outputs` has recorded what the next :meth:`advance` holds."""
-        return self._hold is not None
+        return bool(self.core.holding)
+
+    @property
+    def _hold(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """(x_p, C_p x_p - y_cmd, y_ref, pi) held for the next step, or None."""
+        if not self.holding:
+            return None
+        held = array("d", bytes(8 * 22))
+        self.core.held(held)
+        v = np.array(held)
+        return v[:6], v[6:9], v[9:12], v[12:]
 
     @property
     def gains(self) -> tuple[np.ndarray, np.ndarray]:
@@ -174,13 +242,24 @@ class OutputTrackingController:
 
     def set_state(self, state: Mapping[str, object]) -> None:
         """Restore a state of :meth:`get_state`."""
+        values = [float(v) for k in ("s", "x_p0", "x_ref", "e_tr", "k") for v in state[k]]  # type: ignore[attr-defined]
+        self.core.load(array("d", values))
         self.t = float(state["t"])  # type: ignore[arg-type]
-        for k in ("s", "x_p0", "x_ref", "e_tr", "k"):
-            setattr(self, k, np.array(state[k], float))
-        self.started, self.advanced = bool(state["started"]), bool(state["advanced"])
-        self._hold = None
+        self.started = bool(state["started"])
+        self.core.advanced = bool(state["advanced"])
+        self.core.holding = False
 
     # ---------------------------------------------------------------- outputs
+    def outputs_into(self, t: float, inp: Sequence[float], out: Sequence[float]) -> None:
+        """:meth:`outputs` on buffers: ``inp`` in :data:`.state_tracking.INPUTS` order (12), ``out`` in
+        :data:`BUFFER` order (38, or only the 25 OUTPUTS if it is shorter); float64 buffers.
+
+        Once :meth:`start` was called, ``self.core.outputs(inp, out)`` is the same in one call.
+        """
+        if not self.started:
+            self.start(t, inp[:6])
+        self.core.outputs(inp, out)
+
     def outputs(
         self,
         t: float,
@@ -189,67 +268,18 @@ class OutputTrackingController:
     ) -> dict[str, float]:
         """Forces, moment, theta_cmd and diagnostics at t (keys of :data:`.state_tracking.OUTPUTS`, plus
         ``e_tilde[1..9]``, ``theta_cmd_branch`` and ``e_I[1..3]``); records what :meth:`advance` holds."""
-        c, laws = self.params.common, self.laws
         if not self.started:
             self.start(t, plant_state)
-        x, z, vx, vz, theta, q = _read(plant_state, PLANT_INPUTS)
-        xu, zu = _read(reference, REFERENCE_INPUTS)[:2]
-        x_p = np.array([theta, q, x, z, vx, vz])
-        ang = aero_angles(vx, vz, theta)
-        aero = estimated_aero(ang, *self._aero_hat)
-        # x (12), e~ and (14)/(38): u = -K_LQR x + K~^T pi (15) + K~_g^T e~ (pp). At hover these sums are the
-        # same at every step, so their rounding does not average out: they keep the order of 4a9d2cd's code.
-        xa = self.augmented(x_p)
-        e = xa - self._x_ref
-        u_bl = -(self.design.K_LQR @ xa)
-        pi = np.concatenate((u_bl, phi_inner(ang, c.l), phi_outer(ang, c.g)))
-        u = u_bl + self._K[:10].T @ pi
-        if laws.pp:
-            u = u + self._K[10:].T @ e
-        u_in, u1, u2 = u.tolist()
-        F_X, F_Z = force_x(u1, aero, ang), force_z(u2, aero, ang)
-        branch = command_pitch_branch(F_X, F_Z, self._weight, c.eps_X, c.eps_Z)
-        theta_cmd = pitch_of_branch(branch, F_X, F_Z)
-        M_y = moment_y(u_in, aero)
-        y_cmd = np.array([theta_cmd, xu, zu])
-        y_ref = y_cmd if self._theta_ref is None else np.array([self._theta_ref, xu, zu])
-        self._hold = (x_p, x_p[_ROWS] - y_cmd, y_ref, pi)
-        Me = (self._M_norms @ e).tolist()
-        e, e_I = e.tolist(), xa[:3].tolist()
-        eMe = sum(map(float.__mul__, e, Me[:9]))
-        x_ref = self._x_ref.tolist()
-        out = {
-            "F_X": F_X,
-            "F_Z": F_Z,
-            "M_y": M_y,
-            "theta_cmd": theta_cmd,
-            "u_inner": u_in,
-            "u_outer_1": u1,
-            "u_outer_2": u2,
-            "eMe": eMe,
-            "eMe_bound": laws.level,
-            "h_e": laws.level - eMe,
-            "L_hat": aero.L_hat,
-            "D_hat": aero.D_hat,
-            "M_hat": aero.M_hat,
-            "theta_ref": x_ref[3] + self._theta_trim,
-            "x_ref": x_ref[5],
-            "z_ref": x_ref[6],
-            "K_norm": self._K_norm,
-            **dict(zip(ERROR_OUTPUTS, e[3:], strict=True)),
-            "eMe_inner": sum(map(float.__mul__, e[3:5], Me[12:14])),
-            "eMe_outer": sum(map(float.__mul__, e[5:], Me[14:])),
-            "theta_cmd_branch": float(branch),
-            **dict(zip(E_TILDE_OUTPUTS, e, strict=True)),
-            **dict(zip(E_I_OUTPUTS, e_I, strict=True)),
-        }
-        return out
+        inp, out = self._inp, self._out
+        inp[:] = array("d", [*_read(plant_state, PLANT_INPUTS), *_read(reference, REFERENCE_INPUTS)])
+        self.core.outputs(inp, out)
+        return dict(zip(BUFFER, out.tolist(), strict=True))
 
     # ---------------------------------------------------------------- advance
     def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, float, StageForms | None]:
-        """The rows of :meth:`OutputLaws.stage_matrix`, applied to w at each step of length h (cached), the
-        length of half a substep and the law's stage forms of that matrix (a host may alternate step lengths:
-        libcosim's differ by ulps).
+        """The rows of :meth:`OutputLaws.stage_matrix`, applied to w at a step of length h, the length of half a
+        substep and the law's stage forms of that matrix: the reference formula tests/test_held_step.py checks
+        against RK4 of :meth:`OutputLaws.rates` (the step itself is the core's).
 
         w = [x_p - x_trim; s; x_p - x_p(t0); x~_ref(t); e~_tr(t); y_ref; C_p x_p - y_cmd] (39). x(tau) = x(t) +
         (tau - t) [C_p x_p - y_cmd; 0] (s is linear in time), e~(tau_j) = x(tau_j) - Phi_j x~_ref - Gamma_j y_ref
@@ -258,7 +288,7 @@ class OutputTrackingController:
         (:mod:`.extended_design`), where (13) is driven by [theta_reference, x_user, z_user].
         """
         key = (h, n)
-        hit = self._forms.get(key)
+        hit = self._stage.get(key)
         if hit is None:
             base, lift = np.zeros((9, 39)), np.zeros((9, 39))  # x(t) and d/dt x = [C_p x_p - y_cmd; 0]
             base[:, :15] = self._x_of
@@ -274,38 +304,40 @@ class OutputTrackingController:
                 E.append(Ej)
                 F.append(Fj)
             law = self.laws.stage_matrix(np.array(E), np.array(F), rk4_weights(n, h / n))
-            hit = self._forms[key] = (law, 0.5 * h / n, self.laws.forms)
-            if len(self._forms) > 64:
-                self._forms.clear()
+            hit = self._stage[key] = (law, 0.5 * h / n, self.laws.forms)
         return hit
+
+    def _install(self, h: float) -> None:
+        """Give the core the transitions of half a substep of the step length h (cached there per h)."""
+        n = substeps(h, self.params.common.h_max_ctrl)
+        Phi, Gam = self._ref.transition(0.5 * h / n)
+        Phi_tr = self._tr.transition(0.5 * h / n)[0] if self.laws.pp else np.eye(9)
+        self.core.install(h, n, *(array("d", np.ravel(a).tolist()) for a in (Phi, Gam, Phi_tr)))
+        self._forms[h] = n
+        if 2 * n + 1 > self._points:
+            self._points = 2 * n + 1
+            self.core.barrier.reserve(self._work(self._points))
 
     def advance(self, t: float, h: float) -> None:
         """Integrate s, x~_ref, e~_tr and the gains over [t, t + h] with x_p, y_cmd (y_ref) and pi held.
 
         On a BarrierViolation ("mrac-pp-output", h_e <= 0 at an RK4 stage) the state is left at t and the
-        error re-raised.
+        error raised.
         """
-        if self._hold is None:
+        code = self.core.advance(t, h)
+        if code in (_NO_TRANSITION, _NO_ROOM):
+            self._install(h)
+            code = self.core.advance(t, h)
+        if code == _OK:
+            return
+        if code == _NOT_HOLDING:
             raise RuntimeError(f"advance(t = {t:g}) needs outputs() at the start of the step")
-        if not (h > 0.0 and math.isfinite(h)):
+        if code == _BAD_STEP:
             raise ValueError(f"step h = {h!r}: must be finite and > 0")
-        x_p, ds, y_ref, pi = self._hold
-        n = substeps(h, self.params.common.h_max_ctrl)
-        matrix, half, forms = self._stage_matrix(h, n)
-        w = np.concatenate((x_p - self._trim, self.s, x_p - self.x_p0, self._x_ref, self._e_tr, y_ref, ds))
-        dK = self.laws.step(self._K, matrix @ w, pi, n, h / n, forms)
-        x_ref, e_tr = self._x_ref, self._e_tr  # (13) and (41) exactly, half a substep at a time, as 4a9d2cd
-        for _ in range(2 * n):
-            x_ref = self._ref.step(x_ref, half, y_ref)
-            if self.laws.pp:
-                e_tr = self._tr.step(e_tr, half)
-        self._K += dK
-        self._gains_moved()
-        self._x_ref, self._e_tr = x_ref, e_tr
-        self.s = self.s + h * ds
-        self.t = t + h
-        self.advanced = True
-        self._hold = None
+        if code == _VIOLATION:
+            b = self.core.barrier
+            raise BarrierViolation(self.laws._violation(b.violation_h, b.violation_level))
+        raise AssertionError(f"core.advance returned {code}")  # pragma: no cover
 
 
 __all__ = ["BarrierViolation", "OutputTrackingController"]

@@ -17,12 +17,10 @@ from .parameters import OUTPUT_LAWS, ControllerParams
 from .ports import PORTS
 from .state_tracking import E_TILDE, INPUTS, OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, StateTrackingController
 
-_OUTPUT_VALUES = operator.itemgetter(*OUTPUTS)
-_E_TILDE_VALUES = operator.itemgetter(*E_TILDE)
 _INPUT_VALUES = operator.itemgetter(*INPUTS)
 _PLANT_VALUES = operator.itemgetter(*PLANT_INPUTS)
 _REFERENCE_VALUES = operator.itemgetter(*REFERENCE_INPUTS)
-#: The FMU outputs at the head of the state-tracking core's output buffer (OUTPUTS, then e~ = [0_3; e]).
+#: The FMU outputs at the head of both cores' output buffers (OUTPUTS, then e~; [0_3; e] for state tracking).
 _BUFFER_PORTS = (*OUTPUTS, *E_TILDE)
 
 
@@ -44,7 +42,7 @@ class MRACController(PortSlave):
         self.controller: StateTrackingController | OutputTrackingController | None = None
         self._time = 0.0
         self._parameter_names = tuple(p.name for p in PORTS if p.causality == PARAMETER)
-        self._out = array("d", bytes(8 * 37))  # the state-tracking core's output buffer (state_tracking.BUFFER)
+        self._out = array("d", bytes(8 * 38))  # the cores' output buffers (state_tracking.BUFFER, output_tracking's)
 
     def _plant(self) -> tuple[float, ...]:
         return _PLANT_VALUES(self.values)  # type: ignore[no-any-return]
@@ -100,14 +98,8 @@ class MRACController(PortSlave):
         assert ctrl is not None
         if not ctrl.advanced:  # the host may set the initial inputs after initialization
             ctrl.start(self.start_time, self._plant())
-        values = self.values
-        if isinstance(ctrl, StateTrackingController):  # one buffer each way through the core
-            ctrl.outputs_into(self._time, array("d", _INPUT_VALUES(values)), self._out)
-            values.update(zip(_BUFFER_PORTS, self._out.tolist(), strict=False))
-            return
-        out = ctrl.outputs(self._time, self._plant(), self._reference())
-        values.update(zip(OUTPUTS, _OUTPUT_VALUES(out), strict=True))
-        values.update(zip(E_TILDE, _E_TILDE_VALUES(out), strict=True))
+        ctrl.outputs_into(self._time, array("d", _INPUT_VALUES(self.values)), self._out)  # one buffer each way
+        self.values.update(zip(_BUFFER_PORTS, self._out.tolist(), strict=False))
 
     def advance(self, t: float, h: float) -> None:
         self._time = t
