@@ -36,6 +36,7 @@ class TimeGrid:
         n: Number of steps.
         h: The nominal step [s].
         last_step: Length of the last step [s] (``h`` unless the stop time is not a whole number of steps).
+        plain: The steps before this index are all exactly ``h`` (only the others need :meth:`step`).
     """
 
     def __init__(self, start: float, stop: float, h: float, clock: str = "float") -> None:
@@ -84,6 +85,7 @@ class TimeGrid:
                 times.append(t)
             times.append(t + self.last_step if self.last_step == self.h else float(stop))
             self.times = np.array(times)
+        self.plain = 0 if self._steps is not None else self.n - 1
 
     def step(self, k: int) -> float:
         """Length of step k (from t_k to t_k+1)."""

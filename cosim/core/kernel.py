@@ -26,7 +26,8 @@ of its output interval and the last row) while the units keep their step and the
 output at every point.
 
 A run stops at the first communication point where a rule of :class:`~cosim.core.stops.StopRules`
-fires, a unit refuses a call (nothing but what its state allows is called on it afterwards), a unit
+fires (the kernel names no model: a ground rule, :class:`~cosim.core.stops.Ground`, is handed in by the layer
+that knows it), a unit refuses a call (nothing but what its state allows is called on it afterwards), a unit
 asks to end (fmi2Terminated: a normal end, its last row at the unit's own last time), the CSV stream
 cannot be written, or SIGINT arrives; the results up to there are kept and :attr:`Results.stop` says why.
 """
@@ -38,14 +39,15 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from .errors import FmuError, SystemDescriptionError
+from .exchange import Exchange, run_calls
 from .grid import TimeGrid, check_cells
 from .plan import auto_connections, check_connections, evaluation_order, routes_into
 from .recording import Recorder, after_write_failure
 from .results import Results
 from .selection import Recording, Selection, select
-from .stepper import WARNING, CallFailed, Stepper
-from .stops import COMPLETED, StopCause, StopRules, catch_sigint, restore_sigint
-from .system import Connection
+from .stepper import CallFailed, Stepper, last_successful_time
+from .stops import COMPLETED, Ground, StopCause, StopRules, catch_sigint, restore_sigint
+from .system import Connection, System
 
 COUPLINGS = ("gauss-seidel", "jacobi")
 INITIALIZATIONS = ("propagate", "zero-inputs")
@@ -69,7 +71,14 @@ class Kernel:
         parameters: Component -> variable -> value, set before initialization (converted to each
             variable's type; an Enumeration takes an item's name).
         coupling, initialization, jacobi_sample: See the module docstring.
+        ground: The rule ``run(stop_on_ground=True)`` applies; None: that of :attr:`system`, if any.
+
+    Attributes:
+        system: The :class:`~cosim.core.system.System` the kernel runs, when a subclass is built from one
+            (:class:`~cosim.core.master.Master`, :class:`~cosim.loop.inprocess.InProcessMaster`); else None.
     """
+
+    system: System | None = None
 
     def __init__(
         self,
@@ -79,6 +88,7 @@ class Kernel:
         coupling: str = "gauss-seidel",
         initialization: str = "propagate",
         jacobi_sample: str = "after-step",
+        ground: Ground | None = None,
     ) -> None:
         _choice("coupling", coupling, COUPLINGS)
         _choice("initialization", initialization, INITIALIZATIONS)
@@ -102,7 +112,9 @@ class Kernel:
             if coupling != "jacobi":
                 raise
             self.order = list(self.units)  # Jacobi needs no order: exchanges happen after all steps
+        self.ground = ground
         self._plan()
+        self._exchange: Exchange | None = None
         self.wall_time = 0.0
         self._live = False
 
@@ -111,7 +123,7 @@ class Kernel:
         position = {n: i for i, n in enumerate(order)}
         self.routes = {n: routes_into(n, units, self.connections, order) for n in order}
         self._late = [n for n in order if any(not r.early for r in self.routes[n])]
-        self._early_feedthrough = {
+        early_feedthrough = {
             n: any(
                 c.dst_port in units[n].feedthrough_inputs and position[c.src] < position[n]
                 for c in self.connections
@@ -119,20 +131,18 @@ class Kernel:
             )
             for n in order
         }
+        self._write_early = {n: n not in self._late or early_feedthrough[n] for n in order}
         self._seq = [units[n] for n in order]
-        self._steps = [(units[n], self.routes[n], n not in self._late or self._early_feedthrough[n]) for n in order]
-        self._late_units = [(units[n], self.routes[n]) for n in self._late]
         # Recorded columns: every output of every unit, in evaluation order, then declaration order.
         self.columns = [f"{n}.{v.name}" for n in order for v in units[n].outputs]
         self.real_columns = [f"{n}.{v.name}" for n in order for v in units[n].out_vars["Real"]]
         self.types = {f"{n}.{v.name}": v.type for n in order for v in units[n].outputs if v.type != "Real"}
 
     # ----------------------------------------------------------------- transfer
-    def _gather(self, unit: Stepper, routes: list, early_only: bool | None) -> None:
-        units = self.units
-        for r in routes:
-            if early_only is None or r.early == early_only:
-                r.copy(units, unit)
+    def _compile_exchange(self) -> Exchange:
+        """The exchange as lists of calls on the units' buffers and methods as they are now (:mod:`.exchange`)."""
+        after = self.jacobi_sample == "after-exchange"
+        return Exchange(self.units, self.order, self.routes, self._write_early, self._late, after)
 
     def _propagate(self) -> None:
         """Make every output consistent at the current time (Gauss-Seidel order).
@@ -141,24 +151,7 @@ class Kernel:
         inputs fed by later units (only ever inputs without direct feedthrough, such as the plant's
         thrusts) are written once those are fresh. One fmi2Set<Kind> per unit and kind.
         """
-        for unit, routes, write in self._steps:
-            self._gather(unit, routes, True)
-            if write:
-                unit.write_inputs()
-            unit.read_outputs()
-        for unit, routes in self._late_units:
-            self._gather(unit, routes, False)
-            unit.write_inputs()
-
-    def _exchange_jacobi(self) -> None:
-        for unit in self._seq:
-            unit.read_outputs()
-        for unit, routes, _ in self._steps:
-            self._gather(unit, routes, None)
-            unit.write_inputs()
-        if self.jacobi_sample == "after-exchange":
-            for unit in self._seq:
-                unit.read_outputs()
+        run_calls(self._exchange.gauss_seidel)  # type: ignore[union-attr]
 
     def _zero_inputs(self) -> None:
         """Write 0 to every connected input and read every output (fmpy.ssp's start of a run)."""
@@ -181,7 +174,11 @@ class Kernel:
         return FmuError(f"{what} failed: {exc}")
 
     def initialize(self, start_time: float, stop_time: float) -> None:
-        """Instantiate, set parameters, make the inputs consistent and leave initialization mode."""
+        """Instantiate, set parameters, make the inputs consistent and leave initialization mode.
+
+        The exchange is compiled once every unit is in initialization mode: from there on a unit's buffers
+        (``inp``, ``out``) and its exchange methods are those it keeps to the end of the run.
+        """
         self.close_units()
         self._live = True
         for unit in self.units.values():
@@ -193,6 +190,7 @@ class Kernel:
             for unit in self._seq:
                 unit.setup_experiment(start_time, stop_time)
                 unit.enter_initialization()
+            self._exchange = self._compile_exchange()
             if self.initialization == "propagate":
                 self._propagate()
             for unit in self._seq:
@@ -213,14 +211,14 @@ class Kernel:
         max_abs: dict[str, float] | None = None,
         progress: Callable[[int, int], None] | None = None,
         stream: Path | None = None,
-        stop_on_ground: bool | str = False,
+        stop_on_ground: bool | Ground | None = False,
         clock: str = "float",
         recording: Recording | None = None,
     ) -> Results:
         """Run from ``start_time`` to ``stop_time`` with communication step ``step``.
 
-        ``max_abs`` maps recorded Real columns to a limit on their absolute value; ``stop_on_ground``
-        stops the run once the altitude column (``True``: ``plant.z``, Z down) is below 0 after take-off.
+        ``max_abs`` maps recorded Real columns to a limit on their absolute value; ``stop_on_ground`` stops the run
+        by a :class:`~cosim.core.stops.Ground` rule (``True``: the kernel's, :meth:`stop_rules`).
         ``progress(k, n)`` is called as the run goes. With ``stream``, every row is also written to that
         CSV file as the run goes (flushed in chunks), so a killed run leaves the rows before the kill; a write
         that fails ends the run with the cause ``write-failed`` naming the file, every step in its Results
@@ -230,7 +228,7 @@ class Kernel:
         with the reason :data:`INTERRUPTED`. Calling :meth:`run` again starts from fresh instances.
         """
         grid = TimeGrid(start_time, stop_time, step, clock)
-        rules = StopRules(self.real_columns, max_abs, stop_on_ground, components=list(self.units))
+        rules = self.stop_rules(max_abs, stop_on_ground)
         chosen = self.selection(recording, grid)  # a bad pattern or interval fails before any unit runs
         interrupted: list[bool] = []
         previous = catch_sigint(interrupted)  # from here: a Ctrl-C in initialization ends the run at t_0
@@ -240,6 +238,23 @@ class Kernel:
             return self._steps_of(grid, rec, interrupted, progress)
         finally:
             restore_sigint(previous)
+
+    def stop_rules(
+        self, max_abs: dict[str, float] | None = None, stop_on_ground: bool | Ground | None = False
+    ) -> StopRules:
+        """The stop rules of a run (:class:`~cosim.core.stops.StopRules`), checked against the recorded columns.
+
+        ``stop_on_ground``: a :class:`~cosim.core.stops.Ground` rule, ``True`` for the kernel's own (``ground``, else
+        its system's: a one-line error if it has none), False or None for none.
+        """
+        ground: Ground | None
+        if stop_on_ground is True:
+            ground = self.ground if self.ground is not None else (self.system.ground if self.system else None)
+            if ground is None:
+                raise SystemDescriptionError("--stop-on-ground: this system gives no ground rule (which altitude)")
+        else:
+            ground = stop_on_ground or None
+        return StopRules(self.real_columns, max_abs, ground, components=list(self.units))
 
     def selection(self, recording: Recording | None, grid: TimeGrid) -> Selection:
         """The columns and rows ``recording`` asks of these units on ``grid``, within the kernel's memory bound.
@@ -257,43 +272,65 @@ class Kernel:
         self, grid: TimeGrid, rec: Recorder, interrupted: list[bool], progress: Callable[[int, int], None] | None
     ) -> Results:
         """Step the initialized units over the grid, recording every row; the Results, whatever ends the run."""
-        n, times, seq = grid.n, grid.times, self._seq
-        exchange = self._propagate if self.coupling == "gauss-seidel" else self._exchange_jacobi
         wall0 = _time.perf_counter()
-        k = 0
         cause: StopCause | None = None
         try:
-            cause = rec.record(0)
-            cause = after_write_failure(rec.flush(), cause)
-            while cause is None and k < n:
-                if interrupted:
-                    raise KeyboardInterrupt
-                t = times[k]
-                h = grid.step(k)
-                for unit in seq:
-                    if not unit.do_step(t, h):
-                        cause = self._terminated(unit, rec, k, t, h)
-                        break
-                if cause is not None:
-                    break
-                exchange()
-                k += 1
-                cause = rec.record(k)
-                cause = after_write_failure(rec.flush(), cause)
-                if progress is not None:
-                    progress(k, n)
+            cause = self._first_row(rec)
+            if cause is None:
+                cause = self._loop(grid, rec, interrupted, progress)
         except CallFailed as exc:
-            cause = self._stop_cause(exc, times[k], times[min(k + 1, n)])
+            k = max(rec.last, 0)  # the last point recorded: the step from there failed
+            cause = self._stop_cause(exc, grid.times[k], grid.times[min(k + 1, grid.n)])
         except Exception as exc:  # noqa: BLE001 - a unit broke its contract (only CallFailed may escape it)
-            msg = f"the step from t = {times[k]:.6g} s failed: {type(exc).__name__}: {exc}"
-            cause = StopCause("call-failed", msg, float(times[k]), detail=f"{type(exc).__name__}: {exc}")
+            t = grid.times[max(rec.last, 0)]
+            msg = f"the step from t = {t:.6g} s failed: {type(exc).__name__}: {exc}"
+            cause = StopCause("call-failed", msg, float(t), detail=f"{type(exc).__name__}: {exc}")
         except KeyboardInterrupt:
-            t_last = times[max(rec.last, 0)]
+            t_last = grid.times[max(rec.last, 0)]
             cause = StopCause("interrupted", f"{INTERRUPTED} at t = {t_last:.6g} s", float(t_last))
         finally:
             failure = rec.close()  # the stream is closed whatever ended the run
         self.wall_time = _time.perf_counter() - wall0
         return rec.results(after_write_failure(failure, cause) or COMPLETED, self.wall_time)
+
+    @staticmethod
+    def _first_row(rec: Recorder) -> StopCause | None:
+        """Record the consistent outputs at t_0: the rule they break, or a failed write."""
+        cause = rec.record(0)
+        return after_write_failure(rec.flush(), cause)
+
+    def _loop(
+        self, grid: TimeGrid, rec: Recorder, interrupted: list[bool], progress: Callable[[int, int], None] | None
+    ) -> StopCause | None:
+        """The steps from t_0 to the end of the grid: why they stopped, or None at the stop time.
+
+        Per step: the units step, the exchange's calls run (:mod:`.exchange`), the row is recorded and checked,
+        the stream is handed its rows if there is one. Everything that can be is decided before the first step.
+        """
+        n, times, plain, h_plain, step_of = grid.n, grid.times, grid.plain, grid.h, grid.step
+        stepping = [(unit, unit.do_step) for unit in self._seq]
+        exchange = self._exchange.gauss_seidel if self.coupling == "gauss-seidel" else self._exchange.jacobi  # type: ignore[union-attr]
+        record, flush = rec.record, (rec.flush if rec.sink is not None else None)
+        k = 0
+        while k < n:
+            if interrupted:
+                raise KeyboardInterrupt
+            t = times[k]
+            h = h_plain if k < plain else step_of(k)
+            for unit, do_step in stepping:
+                if not do_step(t, h):
+                    return self._terminated(unit, rec, k, t, h)
+            for call in exchange:
+                call()
+            k += 1
+            cause = record(k)
+            if flush is not None:
+                cause = after_write_failure(flush(), cause)
+            if progress is not None:
+                progress(k, n)
+            if cause is not None:
+                return cause
+        return None
 
     def _terminated(self, unit: Stepper, rec: Recorder, k: int, t: float, h: float) -> StopCause:
         """The end of a run that ``unit`` ends itself in the step from ``t`` (fmi2Discard, then fmi2Terminated).
@@ -305,7 +342,7 @@ class Kernel:
         of the last step it completed.
         """
         times = rec.times
-        t_end = _last_successful_time(unit)
+        t_end = last_successful_time(unit)
         if t_end is not None and t < t_end <= t + h + 1e-12 * max(1.0, abs(t + h)):
             times[k + 1] = t_end  # the grid is this run's own: its last point becomes the unit's time
             unit.read_outputs()
@@ -349,33 +386,3 @@ class Kernel:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-#: fmi2StatusKind fmi2LastSuccessfulTime (FMI 2.0 section 4.2.3).
-_FMI2_LAST_SUCCESSFUL_TIME = 2
-
-
-def _last_successful_time(unit: Stepper) -> float | None:
-    """fmi2GetRealStatus(fmi2LastSuccessfulTime) of a unit that ended the simulation, or None if it gives none.
-
-    A unit's own ``last_successful_time()`` if it has one; else, for an FMU, the inquiry through its C functions
-    (optional in FMI 2.0: a refusal is no answer, and its log message is dropped so that it does not read as the
-    unit's last error).
-    """
-    own = getattr(unit, "last_successful_time", None)
-    if callable(own):
-        return own()
-    functions, fmu = getattr(unit, "fn", None), getattr(unit, "fmu", None)
-    if not isinstance(functions, dict) or "fmi2GetRealStatus" not in functions or fmu is None:
-        return None
-    import ctypes
-
-    log = getattr(unit, "log", None)
-    n = len(log) if isinstance(log, list) else 0
-    value = ctypes.c_double(0.0)
-    status = functions["fmi2GetRealStatus"](fmu.component, _FMI2_LAST_SUCCESSFUL_TIME, ctypes.byref(value))
-    if status > WARNING:
-        if isinstance(log, list):
-            del log[n:]
-        return None
-    return float(value.value)

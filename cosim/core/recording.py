@@ -11,7 +11,8 @@ the run ends with a ``write-failed`` cause naming the file, its Results holding 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,8 @@ from .results import CsvStream, Results
 from .selection import Selection
 from .stepper import Stepper
 from .stops import StopCause, StopRules
+
+_ALL = slice(None)
 
 
 class Recorder:
@@ -53,18 +56,20 @@ class Recorder:
         self.real_columns = [c for c in self.columns if c not in types]
         self._every = sel.every
         real_index = {c: i for i, c in enumerate(real_columns)}
-        # every step, every Real output: the table's own rows (no copy), else a row buffer copied from
-        self._direct = sel.every == 1 and self.real_columns == list(real_columns)
-        capacity = sel.rows(len(times) - 1)
-        self.real = np.empty((capacity, len(self.real_columns)))
+        # The row of every Real output at the current point: each unit's buffer copied into its view of it.
         self._row = np.empty(len(real_columns))
-        self._real_pick = np.array([real_index[c] for c in self.real_columns], dtype=np.intp)
-        self._real_slices = []
+        self._fills: list[Callable[[], None]] = []
         col = 0
         for unit in seq:
             width = len(unit.out_vars["Real"])
-            self._real_slices.append((unit.out["Real"], slice(col, col + width)))
+            if width:
+                self._fills.append(partial(self._row[col : col + width].__setitem__, _ALL, unit.out["Real"]))
             col += width
+        # the kept rows: the whole row when every Real output is recorded, else the recorded columns of it
+        self._whole = self.real_columns == list(real_columns)
+        capacity = sel.rows(len(times) - 1)
+        self.real = np.empty((capacity, len(self.real_columns)))
+        self._real_pick = np.array([real_index[c] for c in self.real_columns], dtype=np.intp)
         # Values that are not Real, in column order: (the unit's buffer of that kind, index in it).
         sources = {}
         for unit in seq:
@@ -88,28 +93,28 @@ class Recorder:
         self.sink = (
             CsvStream(stream, self.columns, self.units, self.descriptions, self.types) if stream is not None else None
         )
+        self._check = rules.check
         self.last = -1  # the last point recorded
         self._streamed = 0  # rows handed to the sink
 
     def record(self, k: int) -> StopCause | None:
         """Record the units' outputs at point ``k`` (kept if ``k`` is a multiple of ``every``); the rule it breaks."""
         self.last = k
-        keep = k % self._every == 0
-        row = self.real[self.rows] if self._direct else self._row
-        for values, sl in self._real_slices:
-            row[sl] = values
-        for j, (values, i) in enumerate(self._others):
-            self._orow[j] = values[i]
+        row = self._row
+        for fill in self._fills:
+            fill()
+        if self._others:
+            for j, (values, i) in enumerate(self._others):
+                self._orow[j] = values[i]
         if self.dense is not None:
             self.dense[k] = row[self._dense_pick]
-        if keep:
+        if k % self._every == 0:
             self._keep(k, row)
-        return self.rules.check(row, self.times[k])
+        return self._check(row, self.times[k])
 
     def _keep(self, k: int, row: np.ndarray) -> None:
         i = self.rows
-        if not self._direct:
-            self.real[i] = row[self._real_pick]
+        self.real[i] = row if self._whole else row[self._real_pick]
         if self.other is not None:
             self.other[i] = self._orow
         self._kept[i] = k

@@ -63,13 +63,40 @@ class Stepper(ABC):
         self.inp: dict[str, np.ndarray | list] = {k: np.zeros(0) if k == "Real" else [] for k in KINDS}
         self.failed: str | None = None
 
-    def __getattr__(self, name: str) -> object:
-        """The static attributes (``variables``, ``inputs``, ``outputs``, ``out_vars``, ``depends``,
-        ``feedthrough_inputs``, ``variable()``) are the interface's; looked up only when not found on the unit,
-        so the buffers and calls of a step never come here."""
-        if name == "interface":  # not declared yet
-            raise AttributeError(name)
-        return getattr(self.interface, name)
+    # The static attributes are the interface's, named one by one (no catch-all delegation).
+    @property
+    def variables(self) -> dict[str, Variable]:
+        """Every variable, by name (:attr:`Interface.variables`)."""
+        return self.interface.variables
+
+    @property
+    def inputs(self) -> dict[str, Variable]:
+        """The inputs, by name."""
+        return self.interface.inputs
+
+    @property
+    def outputs(self) -> tuple[Variable, ...]:
+        """The outputs, in declaration order."""
+        return self.interface.outputs
+
+    @property
+    def out_vars(self) -> dict[str, tuple[Variable, ...]]:
+        """The outputs of each kind, in declaration order (the order of ``out[kind]``)."""
+        return self.interface.out_vars
+
+    @property
+    def depends(self) -> dict[str, frozenset[str]]:
+        """Output name -> the inputs it depends on directly."""
+        return self.interface.depends
+
+    @property
+    def feedthrough_inputs(self) -> frozenset[str]:
+        """The inputs some output depends on directly."""
+        return self.interface.feedthrough_inputs
+
+    def variable(self, name: str) -> Variable:
+        """A variable by name; a one-line error with the closest names otherwise (:meth:`Interface.variable`)."""
+        return self.interface.variable(name)
 
     def describe(self) -> str:
         """How messages name this unit (``plant (QuadBiplane.fmu)``)."""
@@ -120,3 +147,33 @@ class Stepper(ABC):
     def last_error(self) -> str:
         """The unit's own explanation of its last refusal (``""`` if it gave none)."""
         return ""
+
+
+#: fmi2StatusKind fmi2LastSuccessfulTime (FMI 2.0 section 4.2.3).
+_FMI2_LAST_SUCCESSFUL_TIME = 2
+
+
+def last_successful_time(unit: Stepper) -> float | None:
+    """fmi2GetRealStatus(fmi2LastSuccessfulTime) of a unit that ended the simulation, or None if it gives none.
+
+    A unit's own ``last_successful_time()`` if it has one; else, for an FMU, the inquiry through its C functions
+    (optional in FMI 2.0: a refusal is no answer, and its log message is dropped so that it does not read as the
+    unit's last error).
+    """
+    own = getattr(unit, "last_successful_time", None)
+    if callable(own):
+        return own()
+    functions, fmu = getattr(unit, "fn", None), getattr(unit, "fmu", None)
+    if not isinstance(functions, dict) or "fmi2GetRealStatus" not in functions or fmu is None:
+        return None
+    import ctypes
+
+    log = getattr(unit, "log", None)
+    n = len(log) if isinstance(log, list) else 0
+    value = ctypes.c_double(0.0)
+    status = functions["fmi2GetRealStatus"](fmu.component, _FMI2_LAST_SUCCESSFUL_TIME, ctypes.byref(value))
+    if status > WARNING:
+        if isinstance(log, list):
+            del log[n:]
+        return None
+    return float(value.value)

@@ -1,9 +1,10 @@
 """Why a run ended (a structured :class:`StopCause`), the rules checked at every communication point, SIGINT.
 
 The kernel stops a run at the first communication point where a recorded Real value is not finite, a
-user limit ``|column| <= limit`` is exceeded, the altitude column goes below the ground after take-off,
-a unit refuses a call, a unit asks to end the simulation, the CSV stream cannot be written, or SIGINT
-arrives; the results up to that point are kept. ``str(cause)`` is the one-line reason shown to users.
+user limit ``|column| <= limit`` is exceeded, a :class:`Ground` rule fires, a unit refuses a call, a unit asks to
+end the simulation, the CSV stream cannot be written, or SIGINT arrives; the results up to that point are kept.
+``str(cause)`` is the one-line reason shown to users. The rules name no model: a ground rule (which column is an
+altitude, what take-off is) is handed in by the layer that knows the model (:data:`cosim.loop.systems.GROUND`).
 """
 
 from __future__ import annotations
@@ -14,10 +15,20 @@ import numpy as np
 
 from .errors import SystemDescriptionError
 
-#: Altitude -z [m] above which the vehicle counts as airborne for the ground rule (as the metrics).
-TAKEOFF_ALTITUDE = 0.1
-#: The altitude column (Z down) of the tail-sitter loop: what ``stop_on_ground=True`` watches.
-ALTITUDE_COLUMN = "plant.z"
+_isfinite, _count_nonzero = np.isfinite, np.count_nonzero
+
+
+@dataclass(frozen=True)
+class Ground:
+    """Stop once ``column`` (an altitude positive down, the Z of a north-east-down frame) is above 0 after take-off.
+
+    Take-off is the first row with -``column`` >= ``takeoff`` [the column's unit]; before it, resting on the ground
+    at 0 does not stop the run.
+    """
+
+    column: str
+    takeoff: float
+
 
 #: What ended a run: reached the stop time; a unit asked to end (fmi2Terminated); a unit refused its step;
 #: a unit refused another call (fmi2Get*/fmi2Set*); a non-finite value; a user limit; the ground; SIGINT;
@@ -85,16 +96,18 @@ class StopRules:
     Args:
         columns: Names of the recorded Real columns, in row order.
         max_abs: Column -> limit on its absolute value.
-        stop_on_ground: Stop when the altitude column (Z down; ``True`` means ``plant.z``) is > 0 after
-            take-off (the first row with -z >= :data:`TAKEOFF_ALTITUDE`).
+        ground: The ground rule to apply, or None (or False).
         components: Names of the system's components, to tell a misspelled component from a missing column.
+
+    Per row: one ``isfinite`` into a buffer kept for the run and a count of it (no warning, unlike arithmetic on an
+    infinity); only a row that fails is searched for the column to name. Without limits or ground rule, nothing more.
     """
 
     def __init__(
         self,
         columns: list[str],
         max_abs: dict[str, float] | None = None,
-        stop_on_ground: bool | str = False,
+        ground: Ground | bool | None = None,
         components: list[str] | None = None,
     ) -> None:
         for name, limit in (max_abs or {}).items():
@@ -109,23 +122,31 @@ class StopRules:
                 raise SystemDescriptionError(f"limit on {name}: no recorded Real column {name!r}{hint}")
             if not (isinstance(limit, (int, float)) and limit >= 0 and limit == limit):
                 raise SystemDescriptionError(f"limit on {name} = {limit!r}: the limit must be a number >= 0")
-        ground = ALTITUDE_COLUMN if stop_on_ground is True else (stop_on_ground or None)
-        if ground is not None and ground not in columns:
-            raise SystemDescriptionError(f"--stop-on-ground needs a recorded {ground}")
+        if ground is True:
+            raise SystemDescriptionError(
+                "--stop-on-ground: the rules are given no ground rule (Kernel.stop_rules has it)"
+            )
+        ground = ground or None  # False: none
+        if ground is not None and not isinstance(ground, Ground):
+            raise SystemDescriptionError(f"ground rule {ground!r}: not a Ground (column, take-off altitude)")
+        if ground is not None and ground.column not in columns:
+            raise SystemDescriptionError(f"--stop-on-ground needs a recorded {ground.column}")
         self.columns = columns
         self.limits = [(columns.index(c), c, float(v)) for c, v in (max_abs or {}).items()]
-        self.ground = ground
-        self.z = columns.index(ground) if ground is not None else None
+        self.ground = ground.column if ground is not None else None
+        self.takeoff = ground.takeoff if ground is not None else 0.0
+        self.z = columns.index(ground.column) if ground is not None else None
         self.airborne = False
+        self._finite = np.empty(len(columns), dtype=bool)
+        self._width = len(columns)
+        self._plain = not self.limits and self.z is None
 
     def check(self, row: np.ndarray, t: float) -> StopCause | None:
         """The cause to stop at this row (time ``t``), or None."""
-        if not np.isfinite(row).all():
-            bad = self.columns[int(np.flatnonzero(~np.isfinite(row))[0])]
-            value = float(row[self.columns.index(bad)])
-            return StopCause(
-                "non-finite", f"non-finite value of {bad} at t = {t:.6g} s", t, _component(bad), bad, value=value
-            )
+        if _count_nonzero(_isfinite(row, out=self._finite)) != self._width:
+            return self._non_finite(row, t)
+        if self._plain:
+            return None
         for i, name, lim in self.limits:
             if abs(row[i]) > lim:
                 msg = f"|{name}| = {abs(row[i]):.6g} exceeded the limit {lim:g} at t = {t:.6g} s"
@@ -135,8 +156,15 @@ class StopRules:
             if self.airborne and z > 0.0:
                 msg = f"hit the ground: {self.ground} = {z:.6g} m > 0 after take-off, at t = {t:.6g} s"
                 return StopCause("ground", msg, t, _component(self.ground), self.ground, value=float(z), limit=0.0)
-            self.airborne = self.airborne or -z >= TAKEOFF_ALTITUDE
+            self.airborne = self.airborne or -z >= self.takeoff
         return None
+
+    def _non_finite(self, row: np.ndarray, t: float) -> StopCause:
+        bad = self.columns[int(np.flatnonzero(~np.isfinite(row))[0])]
+        value = float(row[self.columns.index(bad)])
+        return StopCause(
+            "non-finite", f"non-finite value of {bad} at t = {t:.6g} s", t, _component(bad), bad, value=value
+        )
 
 
 def _component(column: str | None) -> str | None:

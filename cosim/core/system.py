@@ -37,6 +37,7 @@ from pathlib import Path
 from .errors import SystemDescriptionError
 from .keys import check_keys, named, shown
 from .selection import Recording, check_patterns
+from .stops import Ground
 
 #: The keys of a system file that :func:`parse` reads.
 KEYS = ("components", "connections", "parameters", "recording")
@@ -70,13 +71,16 @@ class System:
     """Components (name -> FMU file), connections and parameter values.
 
     ``connections`` is a list of :class:`Connection`, or None for automatic
-    connection by port name (resolved by the master once the FMUs are read).
+    connection by port name (resolved by the master once the FMUs are read). ``ground`` is the ground rule a
+    run asked to stop on the ground applies (:class:`~cosim.core.stops.Ground`), given by the layer that knows
+    the model (:mod:`cosim.loop.systems`); None: the system has none, and that request is refused.
     """
 
     components: dict[str, str]
     connections: list[Connection] | None
     parameters: dict[str, dict[str, float | str | int | bool]] = field(default_factory=dict)
     name: str = "system"
+    ground: Ground | None = None
 
     def with_parameters(self, values: dict[str, float | str | int | bool]) -> System:
         """A copy with ``component.variable`` values added (later values win)."""
@@ -88,7 +92,7 @@ class System:
                     f"--set {key}: no component {comp!r} in the system (components: {', '.join(self.components)})"
                 )
             params.setdefault(comp, {})[var] = value
-        return System(dict(self.components), self.connections, params, self.name)
+        return System(dict(self.components), self.connections, params, self.name, self.ground)
 
     def with_component(self, name: str, fmu: str) -> System:
         """A copy with component ``name`` replaced by another FMU (same port names)."""
@@ -96,7 +100,8 @@ class System:
             raise SystemDescriptionError(f"no component {name!r} to replace (components: {', '.join(self.components)})")
         components = dict(self.components)
         components[name] = fmu
-        return System(components, self.connections, {c: dict(v) for c, v in self.parameters.items()}, self.name)
+        parameters = {c: dict(v) for c, v in self.parameters.items()}
+        return System(components, self.connections, parameters, self.name, self.ground)
 
 
 def check_name(name: object, where: str) -> str:

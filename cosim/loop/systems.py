@@ -23,11 +23,18 @@ from fmus.sensors.ports import SOURCES as SENSOR_SOURCES
 from fmus.wind.ports import PORTS as WIND_PORTS
 
 from ..core.errors import SystemDescriptionError
+from ..core.stops import Ground
 from ..core.system import Connection, System, parse, read_json, split_name
 from .disturbances import COMPONENTS, MOTORS, SENSORS, WIND, Disturbances
 
 #: Name of the plant component the optional components are wired around.
 PLANT_NAME = "plant"
+#: The tail-sitter's altitude column (Z down, docs/design.md section 1).
+ALTITUDE_COLUMN = f"{PLANT_NAME}.z"
+#: Altitude -z [m] at or above which the vehicle counts as airborne: the ground rule's and the metrics' take-off.
+TAKEOFF_ALTITUDE = 0.1
+#: The ground rule of the tail-sitter's systems (``--stop-on-ground``), handed to the kernel with each system.
+GROUND = Ground(ALTITUDE_COLUMN, TAKEOFF_ALTITUDE)
 
 #: The disturbance-free loop: all optional components off.
 NO_DISTURBANCES = Disturbances()
@@ -74,7 +81,7 @@ def closed_loop(disturbances: Disturbances = NO_DISTURBANCES) -> System:
         "allocator": "ThrustAllocator.fmu",
         "plant": "QuadBiplane.fmu",
     }
-    return with_disturbances(System(components, connections, {}, "closed-loop"), disturbances)
+    return with_disturbances(System(components, connections, {}, "closed-loop", GROUND), disturbances)
 
 
 def closed_loop_ideal() -> System:
@@ -88,12 +95,12 @@ def closed_loop_ideal() -> System:
         *links("controller", CONTROLLER, "plant", PLANT),
     ]
     components = {"reference": "Reference.fmu", "controller": "MRACController.fmu", "plant": "QuadBiplane.fmu"}
-    return System(components, connections, {}, "closed-loop-ideal")
+    return System(components, connections, {}, "closed-loop-ideal", GROUND)
 
 
 def open_loop() -> System:
     """The plant alone; its thrust inputs keep their start values (hover) unless set."""
-    return System({"plant": "QuadBiplane.fmu"}, [], {}, "open-loop")
+    return System({"plant": "QuadBiplane.fmu"}, [], {}, "open-loop", GROUND)
 
 
 BUILTIN = {"closed-loop": closed_loop, "closed-loop-ideal": closed_loop_ideal, "open-loop": open_loop}
@@ -149,7 +156,7 @@ def insert(system: System, disturbances: Disturbances) -> System:
         connections += links(MOTORS, MOTOR_PORTS, PLANT_NAME, PLANT)
     components = {**system.components, **{n: COMPONENTS[n] for n in names}}
     parameters = {c: dict(v) for c, v in system.parameters.items()}
-    return System(components, connections, parameters, system.name)
+    return System(components, connections, parameters, system.name, system.ground)
 
 
 def _free(connections: list[Connection], new: list[Connection], where: str) -> None:
@@ -180,7 +187,7 @@ def load(source: str | Path) -> System:
     data = read_json(source)
     name = Path(source).stem
     if not isinstance(data, dict) or not ({"system", "disturbances"} & set(data)):
-        return parse(data, name)
+        return _tail_sitter(parse(data, name))
     where = str(source)
     disturbances = Disturbances.from_json(data.get("disturbances", {}), where)
     params = data.get("parameters", {})
@@ -194,10 +201,15 @@ def load(source: str | Path) -> System:
         for key in rest:
             if split_name(key)[0] not in base.components:
                 raise SystemDescriptionError(f"{where}: parameter {key}: no component {split_name(key)[0]!r}")
-        system = System(base.components, base.connections, base.parameters, name).with_parameters(rest)
+        system = System(base.components, base.connections, base.parameters, name, base.ground).with_parameters(rest)
     else:
-        system = parse({**data, "parameters": rest}, name)
+        system = _tail_sitter(parse({**data, "parameters": rest}, name))
     return with_disturbances(system, disturbances).with_parameters(later)
+
+
+def _tail_sitter(system: System) -> System:
+    """A system file's system with the tail-sitter's ground rule (it applies only if asked, to a plant it records)."""
+    return System(system.components, system.connections, system.parameters, system.name, GROUND)
 
 
 def _builtin(data: dict, where: str) -> System:

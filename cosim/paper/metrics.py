@@ -42,6 +42,7 @@ import numpy as np
 from fmus.controller.parameters import OUTPUT_LAWS
 
 from ..core.results import Results
+from ..loop.systems import TAKEOFF_ALTITUDE
 
 #: Tracking error e = x_p - x_ref of the state-tracking laws (Thms II.1, III.1), in the paper's
 #: order e = [e_inner, e_outer] = [theta, q, x, z, vx, vz].
@@ -51,8 +52,6 @@ STATE_ERROR_COLUMNS: tuple[str, ...] = tuple(
 #: Augmented error e~ in R^9 of the output-tracking laws (Thms II.2, III.2).
 OUTPUT_ERROR_COLUMNS: tuple[str, ...] = tuple(f"controller.e_tilde[{i}]" for i in range(1, 10))
 
-#: Altitude -z [m] that defines take-off (first sample at or above it).
-TAKEOFF_ALTITUDE = 0.1
 #: How far below z = 0 [m] a landing may overshoot and still be a touchdown, not a flight into the ground.
 TOUCHDOWN_TOLERANCE = 0.05
 
