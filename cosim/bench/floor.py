@@ -23,7 +23,7 @@ from abc import abstractmethod
 
 import numpy as np
 
-from fmus.allocator.allocation import allocate
+from fmus.allocator.allocation import allocator
 from fmus.allocator.ports import PORTS as ALLOCATOR_PORTS
 from fmus.common.ports import OUTPUT, PARAMETER, Port
 from fmus.controller.laws import BarrierViolation
@@ -34,11 +34,12 @@ from fmus.controller.state_tracking import StateTrackingController
 from fmus.pdcontroller.pd import PDGains, pd_control
 from fmus.pdcontroller.ports import GAIN_NAMES
 from fmus.pdcontroller.ports import PORTS as PD_PORTS
-from fmus.plant.dynamics import PlantParameters, aero, initial_state, step
+from fmus.plant.dynamics import PlantParameters
+from fmus.plant.dynamics import core as plant_core
 from fmus.plant.ports import INITIAL, PHYSICAL
 from fmus.plant.ports import PORTS as PLANT_PORTS
 from fmus.reference.ports import PORTS as REFERENCE_PORTS
-from fmus.reference.trajectories import make_trajectory
+from fmus.reference.trajectories import reference_core
 
 from ..core.errors import FmuError, SystemDescriptionError
 from ..core.grid import TimeGrid
@@ -148,58 +149,58 @@ class FloorUnit(Stepper):
 
 
 class ReferenceUnit(FloorUnit):
-    """The trajectory (65), (67): outputs are functions of time."""
+    """The trajectory (65), (67): outputs are functions of time (:class:`fmus.reference.core.ReferenceCore`)."""
 
     PORTS = REFERENCE_PORTS
     MODEL = "Reference"
 
     def build(self) -> None:
         v = self.values
-        self.trajectory = make_trajectory(str(v["trajectory"]), str(v["trajectory_file"]))
+        self.core = reference_core(str(v["trajectory"]), str(v["trajectory_file"]))
         self.time = self.start_time
 
     def evaluate(self) -> None:
-        self.out["Real"][:] = self.trajectory(self.time)
+        self.core.outputs(self.time, self.out["Real"])
 
     def advance(self, t: float, h: float) -> None:
         self.time = t + h
 
 
 class PlantUnit(FloorUnit):
-    """The plant (42)-(53): outputs are its state and the aerodynamic diagnostics."""
+    """The plant (42)-(53) (:class:`fmus.plant.core.PlantCore`): outputs are its state and the aerodynamic
+    diagnostics; the Real input and output buffers are the core's layout (the plant's Real ports in order)."""
 
     PORTS = PLANT_PORTS
     MODEL = "QuadBiplane"
 
     def build(self) -> None:
         v = self.values
-        self.params = PlantParameters(**{k: float(v[k]) for k in PHYSICAL})  # type: ignore[arg-type]
-        self.h_max = float(v["h_max"])  # type: ignore[arg-type]
-        self.state = initial_state(*(float(v[k]) for k in INITIAL))  # type: ignore[arg-type]
+        params = PlantParameters(**{k: float(v[k]) for k in PHYSICAL})  # type: ignore[arg-type]
+        state = [float(v[k]) for k in INITIAL]  # type: ignore[arg-type]
+        inputs = dict(zip(plant_core.INPUTS, self.inp["Real"].tolist(), strict=True))
+        direct = v["actuation"] == "direct-forces"
+        wind = (inputs["w_x"], inputs["w_z"])
+        self.core = plant_core.PlantCore(params.constants, float(v["h_max"]), direct, state, wind)  # type: ignore[arg-type]
 
     def evaluate(self) -> None:
-        out = self.out["Real"]
-        out[:6] = self.state
-        out[6:] = aero(self.state, self.params)
+        self.core.outputs(self.out["Real"])
 
     def advance(self, t: float, h: float) -> None:
-        inp = self.inp["Real"]  # T_upper, T_lower, then the diagnostic forces
-        self.state = step(self.state, float(inp[0]), float(inp[1]), self.params, h, self.h_max)
+        self.core.advance(self.inp["Real"], h)
 
 
 class AllocatorUnit(FloorUnit):
-    """The thrust realization (62)-(64): stateless, every output from the inputs."""
+    """The thrust realization (62)-(64) (:class:`fmus.allocator.core.AllocatorCore`): stateless."""
 
     PORTS = ALLOCATOR_PORTS
     MODEL = "ThrustAllocator"
 
     def build(self) -> None:
         v = self.values
-        self.args = (float(v["l"]), float(v["theta_max"]), str(v["large_error_thrust"]))  # type: ignore[arg-type]
+        self.core = allocator(float(v["l"]), float(v["theta_max"]), str(v["large_error_thrust"]))  # type: ignore[arg-type]
 
     def evaluate(self) -> None:
-        t_u, t_l, t_hat, case = allocate(*self.inp["Real"].tolist(), *self.args)
-        self.out["Real"][:] = (t_u, t_l, t_hat, float(case))
+        self.core.outputs(self.inp["Real"], self.out["Real"])
 
 
 _MRAC_RECORDED = tuple(p for p in CONTROLLER_PORTS if p.causality != OUTPUT or p.name in MRAC_OUTPUTS)
@@ -216,11 +217,10 @@ class MracUnit(FloorUnit):
         self.time = self.start_time
 
     def evaluate(self) -> None:
-        inp = self.inp["Real"].tolist()
+        # the Real buffers are the core's layout: INPUTS in, the OUTPUTS prefix of BUFFER out (one call)
         if not self.ctrl.advanced:  # as the FMU: the host may set the initial inputs after initialization
-            self.ctrl.start(self.start_time, inp[:6])
-        out = self.ctrl.outputs(self.time, inp[:6], inp[6:])
-        self.out["Real"][:] = [out[c] for c in MRAC_OUTPUTS]
+            self.ctrl.start(self.start_time, self.inp["Real"][:6])
+        self.ctrl.outputs_into(self.time, self.inp["Real"], self.out["Real"])
 
     def advance(self, t: float, h: float) -> None:
         try:
