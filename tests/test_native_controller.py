@@ -2,25 +2,31 @@
 
 - The compiled core and the same source run as Python give the same outputs and states, to the bit, step by
   step, when driven by the plant and reference of a V.A run (joint barrier, split barrier with a block K_g and
-  the lyapunov row, classical MRAC; 1 ms and 5 ms steps, so one and several RK4 substeps).
+  the lyapunov row, classical MRAC; 1 ms and 5 ms steps, so one and several RK4 substeps), and so does the
+  output-tracking core on a V.B run (reproduction and extended presets, both laws, 1 and 3 substeps).
 - The core's step is classical RK4 of the laws at one point (:meth:`BlockLaws.rates`, the laws as written) with
   e and eps from the exact solutions of (3), (31), to round-off, for every law and structure.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import sys
+import tempfile
 from array import array
 
 import numpy as np
 import pytest
 
+from cosim import paper as scenarios
 from cosim import runner
 from cosim.bench.floor import run_floor
 from fmus.common import native
-from fmus.controller import hot, state_tracking
+from fmus.controller import hot, output_tracking, state_tracking
 from fmus.controller.laws import BarrierViolation
+from fmus.controller.output_parameters import OutputParams
+from fmus.controller.output_tracking import OutputTrackingController
 from fmus.controller.parameters import ControllerParams
 from fmus.controller.state_tracking import BUFFER, INPUTS, StateTrackingController
 
@@ -170,3 +176,92 @@ def test_buffer_api_equals_the_dict_api() -> None:
     short = array("d", bytes(8 * 25))  # only OUTPUTS: the rest is not written
     c.outputs_into(0.002, inp, short)
     assert short.tolist() == list(d.outputs(0.002, PLANT, REF).values())[:25]
+
+
+def _output_params(preset: str, law: str) -> OutputParams:
+    values = scenarios.get("output-tracking").parameters(preset, law)
+    return OutputParams.from_values({k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("controller.")})
+
+
+@pytest.fixture(scope="module")
+def vb_inputs() -> np.ndarray:
+    """The controller's inputs (INPUTS order) of 2 s of V.B (mrac-pp-output, reproduction preset) at 1 ms."""
+    run = runner.prepare(scenario="output-tracking", law="mrac-pp-output", preset="reproduction", stop_time=2.0)
+    with tempfile.TemporaryDirectory() as tmp:
+        res = runner.simulate(run, tmp, engine="inprocess")
+    names = [f"plant.{n}" for n in INPUTS[:6]] + [f"reference.{n}" for n in INPUTS[6:]]
+    return np.column_stack([np.asarray(res[n], float) for n in names])
+
+
+@pytest.mark.parametrize(
+    ("preset", "law", "h"),
+    [
+        ("reproduction", "mrac-pp-output", 0.001),
+        ("reproduction", "mrac-pp-output", 0.003),
+        ("extended", "mrac-pp-output", 0.001),
+        ("reproduction", "mrac-output", 0.001),
+    ],
+)
+def test_compiled_output_core_equals_python_core_to_the_bit(
+    monkeypatch: pytest.MonkeyPatch, vb_inputs: np.ndarray, preset: str, law: str, h: float
+) -> None:
+    if not native.compiled(hot.output_core):
+        pytest.skip(f"the output core is not compiled here: {native.STATUS.get('fmus.controller.output_core')}")
+    params = _output_params(preset, law)
+    fast = OutputTrackingController(params)
+    with monkeypatch.context() as m:
+        m.setattr(output_tracking, "held_core", native.load_python("fmus.controller", "held_core"))
+        m.setattr(output_tracking, "output_core", native.load_python("fmus.controller", "output_core"))
+        slow = OutputTrackingController(params)
+    assert native.compiled(sys.modules[type(fast.core).__module__])
+    assert not native.compiled(sys.modules[type(slow.core).__module__])
+    outs = [array("d", bytes(8 * len(output_tracking.BUFFER))) for _ in range(2)]
+    stride = round(h / 0.001)
+    t, steps = 0.0, 0
+    for row in vb_inputs[::stride][:500]:
+        inp = array("d", row.tolist())
+        for c, out in zip((fast, slow), outs, strict=True):
+            c.outputs_into(t, inp, out)
+        assert outs[0].tobytes() == outs[1].tobytes(), f"outputs differ at t = {t}"
+        messages = []
+        for c in (fast, slow):
+            try:
+                c.advance(t, h)
+            except BarrierViolation as exc:
+                messages.append(str(exc))
+        if messages:
+            assert len(messages) == 2 and messages[0] == messages[1]
+            break
+        for name in ("k", "s", "x_ref", "e_tr"):
+            assert getattr(fast, name).tobytes() == getattr(slow, name).tobytes(), f"{name} differs after t = {t}"
+        t += h
+        steps += 1
+    assert steps >= 300, steps
+    assert np.max(np.abs(fast.k - params_gains(fast))) > 0.0  # the gains moved
+
+
+def params_gains(c: OutputTrackingController) -> np.ndarray:
+    """The gains the controller started from."""
+    return c.laws.initial_gains(c.design, c.params)
+
+
+@pytest.mark.parametrize("kind", ["state", "output"])
+def test_a_deep_copy_has_its_own_core_in_the_same_state(kind: str) -> None:
+    """copy.deepcopy (the V.B loop linearization copies the controller) copies the core's state and hold."""
+    c = (
+        StateTrackingController()
+        if kind == "state"
+        else OutputTrackingController(_output_params("extended", "mrac-pp-output"))
+    )
+    plant = PLANT if kind == "state" else dict(x=0.03, z=-0.02, vx=0.2, vz=-0.05, theta=1.57, q=0.01)
+    c.outputs(0.0, plant, REF)
+    c.advance(0.0, 0.001)
+    c.outputs(0.001, plant, REF)
+    d = copy.deepcopy(c)
+    assert d.core is not c.core and d.holding
+    d.advance(0.001, 0.005)  # the hold was copied; a step length c never took
+    c.advance(0.001, 0.005)
+    assert d.k.tobytes() == c.k.tobytes() and d.x_ref.tobytes() == c.x_ref.tobytes() and d.t == c.t
+    d.outputs(0.006, plant, REF)
+    d.advance(0.006, 0.001)
+    assert d.k.tobytes() != c.k.tobytes()  # and it moves on its own

@@ -32,6 +32,9 @@ cdef class StateCore:
     @cython.locals(base=int, i=int)
     cpdef void install(self, double h, int n, double[:] Phi, double[:] Gam, double[:] Phi_tr)
 
+    @cython.locals(i=int)
+    cpdef void assign(self, StateCore other) noexcept
+
     @cython.locals(s=int)
     cpdef void forget(self) noexcept
 

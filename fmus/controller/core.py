@@ -114,6 +114,19 @@ class StateCore:
         for i in range(18):
             self.cache[base + 38 + i] = Gam[i]
 
+    def assign(self, other) -> None:
+        """Take the state, the hold, the clock and the cached transitions of ``other`` (a copy of a controller)."""
+        for i in range(78):
+            self.state[i] = other.state[i]
+        for i in range(25):
+            self.hold[i] = other.hold[i]
+        for i in range(368):
+            self.cache[i] = other.cache[i]
+        self.next_slot = other.next_slot
+        self.t = other.t
+        self.advanced = other.advanced
+        self.holding = other.holding
+
     def forget(self) -> None:
         """Empty the cache of :meth:`install`."""
         for s in range(SLOTS):

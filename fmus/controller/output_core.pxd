@@ -31,6 +31,9 @@ cdef class OutputCore:
     @cython.locals(base=int, i=int)
     cpdef void install(self, double h, int n, double[:] Phi, double[:] Gam, double[:] Phi_tr)
 
+    @cython.locals(i=int)
+    cpdef void assign(self, OutputCore other) noexcept
+
     @cython.locals(s=int)
     cpdef void forget(self) noexcept
 

@@ -100,6 +100,19 @@ class OutputCore:
         for i in range(27):
             self.cache[base + 83 + i] = Gam[i]
 
+    def assign(self, other) -> None:
+        """Take the state, the hold, the clock and the cached transitions of ``other`` (a copy of a controller)."""
+        for i in range(84):
+            self.state[i] = other.state[i]
+        for i in range(22):
+            self.hold[i] = other.hold[i]
+        for i in range(764):
+            self.cache[i] = other.cache[i]
+        self.next_slot = other.next_slot
+        self.t = other.t
+        self.advanced = other.advanced
+        self.holding = other.holding
+
     def forget(self) -> None:
         """Empty the cache of :meth:`install`."""
         for s in range(SLOTS):

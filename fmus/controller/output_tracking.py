@@ -21,8 +21,10 @@ e_y,I = s + D_p B_p^+ (x_p - x_p(t0)), exact, with no derivative.
 
 from __future__ import annotations
 
+import copy
 from array import array
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -85,7 +87,7 @@ class OutputTrackingController:
         mats = np.concatenate([np.ravel(a) for a in (laws.M, laws.P_tr, PB, MB, laws.Gamma_g)])
         mats = np.concatenate((mats, laws._inverse_Gamma_g))
         flags = [int(laws.form == "lyapunov"), 1, 1]
-        barrier = held_core.BarrierStep(9, 3, flags, shape, [laws.level], array("d", mats), self._work(3))
+        self._barrier_args = (9, 3, flags, shape, [laws.level], array("d", mats))
         feed = np.zeros((3, 6)) if self._feed is None else self._feed
         consts = [
             *(c.rho_hat, c.S_hat, c.l, c.C_l0_hat, c.C_la_hat, c.C_d0_hat, c.C_da_hat, c.C_m0_hat, c.C_ma_hat),
@@ -96,7 +98,9 @@ class OutputTrackingController:
         core_mats = np.concatenate([np.ravel(np.asarray(a, float)) for a in parts])
         flags = [int(laws.pp), int(self._feed is not None), int(self._theta_ref is not None)]
         #: The hot core: state and step (:mod:`.output_core`), compiled or as Python.
-        self.core = output_core.OutputCore(flags, array("d", consts), array("d", core_mats), barrier)
+        self._core_args = (flags, array("d", consts), array("d", core_mats))
+        self._classes = (held_core.BarrierStep, output_core.OutputCore)
+        self.core = self._new_core()
         self._forms = _Transitions(self.core)  # the step lengths the core has the transitions of
         self._inp = array("d", bytes(8 * len(INPUTS)))
         self._out = array("d", bytes(8 * len(BUFFER)))
@@ -104,6 +108,24 @@ class OutputTrackingController:
         self.started = False
         self.k = laws.initial_gains(d, p)
         self.t = 0.0
+
+    def _new_core(self) -> Any:
+        """A core (and its barrier step) of the classes this controller was built with, compiled or Python."""
+        barrier_class, core_class = self._classes
+        return core_class(*self._core_args, barrier_class(*self._barrier_args, self._work(self._points)))
+
+    def __deepcopy__(self, memo: dict) -> OutputTrackingController:
+        """A copy with its own core in the same state (the core's C storage does not pickle)."""
+        new = object.__new__(type(self))
+        memo[id(self)] = new
+        skip = ("core", "_forms", "_inp", "_out")
+        new.__dict__.update({k: copy.deepcopy(v, memo) for k, v in self.__dict__.items() if k not in skip})
+        new.core = new._new_core()
+        new.core.assign(self.core)
+        new._forms = _Transitions(new.core)
+        new._forms.update(self._forms)
+        new._inp, new._out = array("d", self._inp), array("d", self._out)
+        return new
 
     def _work(self, points: int) -> array:
         return array("d", bytes(8 * (3 * 9 + 2 * 3 + 6) * points))

@@ -17,8 +17,10 @@ call each into the core, on flat buffers (:data:`INPUTS`, :data:`BUFFER`).
 
 from __future__ import annotations
 
+import copy
 from array import array
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -111,7 +113,7 @@ class StateTrackingController:
         self._points = 3  # stage points the barrier's work buffer holds (2 n + 1)
         flags = [int(p.pp_gradient == "lyapunov"), len(groups), len(blocks)]
         levels = [g.level for g in groups]
-        barrier = held_core.BarrierStep(6, 3, flags, shape, levels, array("d", barrier_mats), self._work(3))
+        self._barrier_args = (6, 3, flags, shape, levels, array("d", barrier_mats))
         consts = [
             *(p.rho_hat, p.S_hat, p.l, p.C_l0_hat, p.C_la_hat, p.C_d0_hat, p.C_da_hat, p.C_m0_hat, p.C_ma_hat),
             *(p.m * p.g, p.eps_X, p.eps_Z, p.g, p.K_P_inner),
@@ -121,7 +123,9 @@ class StateTrackingController:
         ]
         mats = np.concatenate((laws.M.ravel(), laws._PB_lyapunov.ravel(), laws._Gamma_pi, laws._mask_K_e.ravel()))
         #: The hot core: state and step (:mod:`.core`), compiled or as Python.
-        self.core = core.StateCore([int(laws.pp), len(groups)], array("d", consts), array("d", mats), barrier)
+        self._core_args = ([int(laws.pp), len(groups)], array("d", consts), array("d", mats))
+        self._classes = (held_core.BarrierStep, core.StateCore)
+        self.core = self._new_core()
         self._matrices = _Transitions(self.core)  # the step lengths the core has the transitions of
         self._inp = array("d", bytes(8 * len(INPUTS)))
         self._out = array("d", bytes(8 * len(BUFFER)))
@@ -129,6 +133,24 @@ class StateTrackingController:
         self.started = False
         self.k = laws.initial_gains(d, p)
         self.t = 0.0
+
+    def _new_core(self) -> Any:
+        """A core (and its barrier step) of the classes this controller was built with, compiled or Python."""
+        barrier_class, core_class = self._classes
+        return core_class(*self._core_args, barrier_class(*self._barrier_args, self._work(self._points)))
+
+    def __deepcopy__(self, memo: dict) -> StateTrackingController:
+        """A copy with its own core in the same state (the core's C storage does not pickle)."""
+        new = object.__new__(type(self))
+        memo[id(self)] = new
+        skip = ("core", "_matrices", "_inp", "_out")
+        new.__dict__.update({k: copy.deepcopy(v, memo) for k, v in self.__dict__.items() if k not in skip})
+        new.core = new._new_core()
+        new.core.assign(self.core)
+        new._matrices = _Transitions(new.core)
+        new._matrices.update(self._matrices)
+        new._inp, new._out = array("d", self._inp), array("d", self._out)
+        return new
 
     def _work(self, points: int) -> array:
         return array("d", bytes(8 * (3 * 6 + 2 * 3 + 6) * points))
