@@ -314,3 +314,54 @@ def test_a_build_without_a_c_compiler_ships_the_python_path_and_says_so(
     why = f"no compiled module for this interpreter ({suffix}) beside core.py"
     assert hot_log(run) == [[1, f"Toy: hot modules: toy.core runs as Python: {why}"]]
     assert run["outputs"] == simulate(sys.executable, [toy])[str(toy)]["outputs"]
+
+
+#: Loads the toy's hot module from an extracted FMU's resources with the staged package's own loader.
+LOAD = textwrap.dedent(
+    """
+    import importlib, json, sys
+    sys.path.insert(0, sys.argv[1])
+    native = importlib.import_module(sys.argv[2] + ".common.native")
+    core = native.load(sys.argv[2] + ".toy", "core")
+    state = core.ToyCore(1.0, 0.5)
+    for k in range(1000):
+        state.advance(0.1, 0.01)
+    print(json.dumps({"compiled": native.compiled(core), "status": list(native.STATUS.values()),
+                      "bits": [state.a.hex(), state.w.hex(), core.energy(state.a, state.w).hex()]}))
+    """
+)
+
+
+def test_every_python_the_fmu_was_built_for_loads_its_extension_with_the_same_bits(toy: Path, tmp_path: Path) -> None:
+    """One Cython C file compiled against each CPython's headers: each interpreter takes its own extension."""
+    folder = Path(extract(str(toy), str(tmp_path / "x")))
+    (package,) = {p.parent.parent.name for p in folder.glob("resources/*/toy/core.py")}
+    runs = {}
+    for target in pythons():
+        done = subprocess.run(
+            [target.executable, "-I", "-c", LOAD, str(folder / "resources"), package],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert done.returncode == 0, done.stderr[-2000:]
+        runs[target.tag] = json.loads(done.stdout)
+    assert all(run["compiled"] and run["status"] == ["compiled"] for run in runs.values()), runs
+    assert len({json.dumps(run["bits"]) for run in runs.values()}) == 1  # every Python, the same bits
+
+
+def test_provenance_records_the_pythons_an_fmu_has_extensions_for_and_how_hot_modules_run_here(toy: Path) -> None:
+    from cosim.provenance import ROOT, fmu_hot_modules, hot_modules_in_process
+    from fmus.common import native
+    from fmus.packaging.native import hot_modules
+
+    tags = sorted((t.tag for t in pythons()), key=lambda t: tuple(map(int, t.split("."))))
+    assert fmu_hot_modules({"toy": toy, "none": toy.with_name("missing.fmu")}) == {"toy": {"toy.core": tags}}
+    names = {".".join(py.relative_to(ROOT).with_suffix("").parts) for py in hot_modules(ROOT / "fmus")}
+    here = hot_modules_in_process()
+    assert set(here) == names and all(here[name] == native.STATUS[name] for name in names)
+    script = "import json; from cosim.provenance import record; print(json.dumps(record()['hot_modules']))"
+    env = {**os.environ, native.ENV: "0"}
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=ROOT)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads(done.stdout) == dict.fromkeys(names, "TAILSITTER_NATIVE=0")  # a run as Python, recorded so

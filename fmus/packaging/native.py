@@ -26,6 +26,7 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -121,6 +122,7 @@ def _cythonize(py: Path, name: str, work: Path) -> Path:
 
 
 def _compile_c(c_file: Path, out: Path, target: Target, cc: list[str]) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
     includes = [f"-I{d}" for d in target.include]
     cmd = [*cc, *CFLAGS, "-shared", *includes, str(c_file), "-o", str(out)]
     done = subprocess.run(cmd, capture_output=True, text=True)
@@ -155,8 +157,9 @@ class Compiled:
 def compile_for(py: Path, package_root: Path, targets: tuple[Target, ...], cache: bool = True) -> Compiled:
     """Compile the hot module ``py`` for each of ``targets``, writing each extension and its stamp beside ``py``.
 
-    Raises NativeBuildError when nothing can compile (no Cython, no C compiler, Cython refuses the source);
-    a target whose compile fails is in ``failed`` (target tag -> why).
+    One Cython translation, then one C compile per target not in the cache, as many at once as there are CPUs.
+    Raises NativeBuildError when nothing can compile (no Cython, no C compiler, Cython refuses the source, or
+    the one target fails); a target whose compile fails among several is in ``failed`` (target tag -> why).
     """
     py, package_root = Path(py).resolve(), Path(package_root).resolve()
     name = fullname(py, package_root)
@@ -164,36 +167,36 @@ def compile_for(py: Path, package_root: Path, targets: tuple[Target, ...], cache
     cc = compiler()
     stamp = json.dumps({"module": name, "source_sha256": source_digest(py)}, indent=1) + "\n"
     done = Compiled({}, {})
-    folder = cache_dir()
+    cached = {t: cache_dir() / cache_key(name, py, t, cc) / (py.stem + t.suffix) for t in targets}
     with tempfile.TemporaryDirectory(prefix="tailsitter_native_") as tmp:
         work = Path(tmp)
-        c_file: Path | None = None
-        for target in targets:
-            dest = py.with_name(py.stem + target.suffix)
-            cached = folder / cache_key(name, py, target, cc) / dest.name
-            if not (cache and cached.is_file()):
-                if c_file is None:
-                    c_file = _cythonize(py, name, work)
-                out = work / dest.name
+        sources = {t: cached[t] for t in targets if cache and cached[t].is_file()}
+        done.cached = len(sources)
+        todo = [t for t in targets if t not in sources]
+        if todo:
+            c_file = _cythonize(py, name, work)
+            with ThreadPoolExecutor(max_workers=min(len(todo), os.cpu_count() or 1)) as pool:
+                futures = {t: pool.submit(_compile_c, c_file, work / t.tag / (py.stem + t.suffix), t, cc) for t in todo}
+            for t, future in futures.items():
                 try:
-                    _compile_c(c_file, out, target, cc)
+                    future.result()
                 except NativeBuildError as exc:
                     if len(targets) == 1:
                         raise
-                    done.failed[target.tag] = str(exc)
+                    done.failed[t.tag] = str(exc)
                     continue
+                sources[t] = work / t.tag / (py.stem + t.suffix)
                 if cache:
                     try:
-                        _store(out, cached)
+                        _store(sources[t], cached[t])
                     except OSError:  # a read-only cache: compile again next time
                         pass
-                source = out
-            else:
-                source = cached
-                done.cached += 1
-            _store(source, dest)
-            stamp_path(dest).write_text(stamp)
-            done.extensions[target.tag] = dest
+        for t in targets:
+            if t in sources:
+                dest = py.with_name(py.stem + t.suffix)
+                _store(sources[t], dest)
+                stamp_path(dest).write_text(stamp)
+                done.extensions[t.tag] = dest
     return done
 
 
@@ -258,8 +261,8 @@ def compile_package(package_dir: Path, targets: tuple[Target, ...] | None = None
         if foreign:
             modules[inner] = ()
             problems.append(
-                f"{inner}: its .pxd cimports {', '.join(foreign)} by an absolute name, which in the FMU is not its own "
-                "package (the extension would import the installed project's module): cimport it relatively"
+                f"{inner}: its .pxd cimports {', '.join(foreign)} by an absolute name, another package than the FMU's "
+                "own: cimport it relatively"
             )
             continue
         try:
@@ -300,6 +303,11 @@ def shipped(fmu: Path) -> PackageBuild | None:
     return PackageBuild(modules, tuple(data.get("problems", ())))
 
 
+def _short(text: str, width: int = 160) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
 def describe(build: PackageBuild | None) -> str:
     """One phrase for ``tailsitter build``'s line of an FMU: its hot modules and the CPythons compiled for, or
     those that ship as Python only and why (empty for an FMU without hot modules)."""
@@ -310,7 +318,7 @@ def describe(build: PackageBuild | None) -> str:
         by_tags.setdefault(tuple(sorted(tags, key=lambda t: tuple(map(int, t.split("."))))), []).append(module)
     parts = [f"{', '.join(m)} compiled for CPython {', '.join(tags)}" for tags, m in by_tags.items() if tags]
     if () in by_tags:
-        why = "; ".join(" ".join(p.split())[:200] for p in build.problems) or "no extension"
+        why = "; ".join(_short(p) for p in build.problems) or "no extension"
         parts.append(f"{', '.join(by_tags[()])} as Python only ({why})")
     return "hot modules: " + "; ".join(parts)
 
