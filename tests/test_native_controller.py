@@ -24,10 +24,14 @@ from cosim import runner
 from cosim.bench.floor import run_floor
 from fmus.common import native
 from fmus.controller import hot, output_tracking, state_tracking
+from fmus.controller.baseline import aero_angles, estimated_aero, force_x, force_z, moment_y
+from fmus.controller.command_pitch import command_pitch, command_pitch_branch
+from fmus.controller.extended_design import pitch_dead_zone_center
 from fmus.controller.laws import BarrierViolation
 from fmus.controller.output_parameters import OutputParams
 from fmus.controller.output_tracking import OutputTrackingController
 from fmus.controller.parameters import ControllerParams
+from fmus.controller.regressors import phi_inner_terms, phi_outer_terms
 from fmus.controller.state_tracking import BUFFER, INPUTS, StateTrackingController
 
 PLANT = dict(x=0.3, z=-0.2, vx=2.0, vz=-0.5, theta=1.3, q=0.1)
@@ -265,3 +269,102 @@ def test_a_deep_copy_has_its_own_core_in_the_same_state(kind: str) -> None:
     d.outputs(0.006, plant, REF)
     d.advance(0.006, 0.001)
     assert d.k.tobytes() != c.k.tobytes()  # and it moves on its own
+
+
+def test_the_cores_restate_the_baseline_and_58_to_the_bit() -> None:
+    """The cores inline (55), (56), (58), (60), the hat aerodynamics and the regressors (69)-(77): on random
+    inputs (thrusts on every branch of (58)) they equal baseline.py, command_pitch.py and regressors.py."""
+    rng = np.random.default_rng(3)
+    state = StateTrackingController(ControllerParams.paper())
+    output = OutputTrackingController(_output_params("reproduction", "mrac-pp-output"))
+    branches = set()
+    for kind, c, weight in (
+        ("state", state, state.params.m * state.params.g),
+        ("output", output, pitch_dead_zone_center(output.params)),
+    ):
+        p = c.params if kind == "state" else c.params.common
+        hat = dict(
+            rho_hat=p.rho_hat,
+            S_hat=p.S_hat,
+            l=p.l,
+            C_l0_hat=p.C_l0_hat,
+            C_la_hat=p.C_la_hat,
+            C_d0_hat=p.C_d0_hat,
+            C_da_hat=p.C_da_hat,
+            C_m0_hat=p.C_m0_hat,
+            C_ma_hat=p.C_ma_hat,
+        )
+        c.start(0.0, PLANT)
+        k0 = c.k.copy()
+        for _ in range(1000):
+            plant = dict(zip(INPUTS[:6], (rng.normal(0, 0.05, 6) + [0, 0, 0, 0, 1.5, 0]).tolist(), strict=True))
+            plant.update(vx=float(rng.normal(0, 3)), vz=float(rng.normal(0, 3)))
+            c.k = k0 * rng.uniform(0, 2) + rng.normal(0, 10.0 ** rng.uniform(-4, 1), len(k0))  # all of (58)
+            out = c.outputs(0.0, plant, REF)
+            ang = aero_angles(plant["vx"], plant["vz"], plant["theta"])
+            aero = estimated_aero(ang, **hat)
+            assert (out["L_hat"], out["D_hat"], out["M_hat"]) == tuple(aero)
+            assert out["F_X"] == force_x(out["u_outer_1"], aero, ang)
+            assert out["F_Z"] == force_z(out["u_outer_2"], aero, ang)
+            assert out["M_y"] == moment_y(out["u_inner"], aero)
+            branch = command_pitch_branch(out["F_X"], out["F_Z"], weight, p.eps_X, p.eps_Z)
+            assert out["theta_cmd_branch"] == branch
+            assert out["theta_cmd"] == command_pitch(out["F_X"], out["F_Z"], weight, p.eps_X, p.eps_Z)
+            assert hot.output_core.branch_of(out["F_X"], out["F_Z"], weight, p.eps_X, p.eps_Z) == branch
+            branches.add(branch)
+            phi = [*phi_inner_terms(ang, p.l), *phi_outer_terms(ang, p.g)]
+            pi = np.concatenate(c._hold[2:]) if kind == "state" else c._hold[3]
+            if (
+                kind == "state"
+            ):  # pi_inner = [theta, q, r_1, -Phi_inner], pi_outer = [x, z, vx, vz, r_2, r_3, -Phi_outer]
+                assert pi[3:5].tolist() == [-v for v in phi[:2]] and pi[11:].tolist() == [-v for v in phi[2:]]
+            else:  # pi = [-K_LQR x; Phi_inner; Phi_outer] (15)
+                assert pi[3:].tolist() == phi
+    assert branches >= {0, 1, 2, 4}, branches
+    eps, weight = 1.962, 19.62  # and on a grid through every branch and its boundaries
+    grid = [-5.0, -eps, -1.0, -0.0, 0.0, 1.0, eps, 5.0]
+    seen = set()
+    for F_X in grid:
+        for dZ in grid:
+            branch = command_pitch_branch(F_X, weight + dZ, weight, eps, eps)
+            assert hot.output_core.branch_of(F_X, weight + dZ, weight, eps, eps) == branch
+            seen.add(branch)
+    assert seen == {0, 1, 2, 3, 4, 5}
+
+
+@pytest.mark.parametrize("h", [0.001, 0.003])
+@pytest.mark.parametrize("law", ["mrac-output", "mrac-pp-output"])
+@pytest.mark.parametrize("design", ["paper", "extended"])
+def test_output_core_step_is_rk4_of_the_rates(design: str, law: str, h: float) -> None:
+    if design == "paper":
+        p = OutputParams.paper(
+            law=law, output_y="model", output_sign="lyapunov", K_hat0_scale=1.0, K_g0_scale=0.001, integral_start="trim"
+        )
+    else:
+        p = _output_params("extended", law)
+    c = OutputTrackingController(p)
+    c.start(0.0, dict(x=0.0, z=0.0, vx=0.0, vz=0.0, theta=math.pi / 2, q=0.0))
+    rng = np.random.default_rng(1)
+    c.k = c.k + rng.normal(0, 0.01, 57)
+    c.e_tr = rng.normal(0, 1e-3, 9)
+    c.outputs(0.0, dict(x=0.03, z=-0.02, vx=0.2, vz=-0.05, theta=1.57, q=0.01), REF)
+    x_p, ds, y_ref, pi = c._hold
+    n = math.ceil(h / 1e-3 - 1e-9)
+    dt = h / n
+    taus = np.arange(2 * n + 1) * dt / 2
+    x0, x_ref0, e_tr0, s0, k0 = c.augmented(x_p), c.x_ref, c.e_tr, c.s, c.k.copy()
+    lift = np.concatenate((ds, np.zeros(6)))
+    E = [x0 + tau * lift - c._ref.step(x_ref0, tau, y_ref) for tau in taus]
+    EPS = [e - (c._tr.step(e_tr0, tau) if c.laws.pp else e_tr0) for e, tau in zip(E, taus, strict=True)]
+    want = _rk4(lambda k, j: c.laws.rates(k, E[j], EPS[j], pi), k0, n, dt)
+    c.advance(0.0, h)
+    got = c.k - k0
+    scale = np.max(np.abs(want))
+    assert scale > 0.0
+    assert np.all(np.abs(got - want) <= 1e-12 * scale + 2.0 * np.spacing(np.abs(c.k))), np.max(np.abs(got - want))
+    if c.laws.pp:
+        assert np.max(np.abs(want[30:])) > 1e-9 * scale
+    np.testing.assert_array_equal(c.s, s0 + h * ds)  # s is linear in time
+    np.testing.assert_allclose(c.x_ref, c._ref.step(x_ref0, h, y_ref), rtol=1e-12, atol=1e-15)  # (13)
+    if c.laws.pp:
+        np.testing.assert_allclose(c.e_tr, c._tr.step(e_tr0, h), rtol=1e-9, atol=1e-18)  # (41), fast: -1e4

@@ -14,39 +14,21 @@ atan2(|F_Z|, F_X) too (docs/design.md section 5.6). Branches 2 and 3 overlap at 
 
 A signed zero F_X = -0.0 would turn atan2(0, -0.0) into pi; F_X + 0.0 normalizes it to +0.0, so the
 vehicle at rest with no thrust (F_X = F_Z = 0, branch 4) gets atan2(0, 0) = 0 whatever the sign of the zero.
+
+The branch and its angle are the state-tracking core's (:func:`.core.command_pitch_branch`,
+:func:`.core.pitch_of_branch`: one definition, compiled with the step when it can be); the output-tracking core
+restates them (a hot module imports nothing), and tests/test_native_controller.py checks that both agree.
 """
 
 from __future__ import annotations
 
-import math
+from .hot import core
 
 #: Branch number of (58) used when no printed branch applies (F_X > eps_X and |F_Z - m g| <= eps_Z).
 UNCOVERED = 0
 
-
-def command_pitch_branch(F_X: float, F_Z: float, weight: float, eps_X: float, eps_Z: float) -> int:
-    """Which branch of (58) applies (1-5 as printed, 0 for the uncovered case); weight = m g."""
-    dz = F_Z - weight
-    if abs(F_X) > eps_X and dz > eps_Z:
-        return 1
-    if abs(F_X) > eps_X and dz <= -eps_Z:
-        return 2
-    if F_X <= -eps_X and abs(dz) <= eps_Z:
-        return 3
-    if abs(F_X) <= eps_X and abs(dz) > eps_Z:
-        return 4
-    if abs(F_X) <= eps_X and abs(dz) <= eps_Z:
-        return 5
-    return UNCOVERED
-
-
-def pitch_of_branch(branch: int, F_X: float, F_Z: float) -> float:
-    """theta_cmd (58) [rad] on the branch ``branch`` of :func:`command_pitch_branch`."""
-    if branch == 1:
-        return math.atan2(F_Z, F_X + 0.0)
-    if branch == 5:
-        return 0.5 * math.pi
-    return math.atan2(abs(F_Z), F_X + 0.0)
+command_pitch_branch = core.command_pitch_branch
+pitch_of_branch = core.pitch_of_branch
 
 
 def command_pitch(F_X: float, F_Z: float, weight: float, eps_X: float, eps_Z: float) -> float:

@@ -9,7 +9,7 @@ cdef double HALF_PI, LARGEST
 cdef int OK, VIOLATION, NOT_HOLDING, BAD_STEP, NO_TRANSITION, NO_ROOM
 
 @cython.locals(dz=double)
-cdef int branch_of(double F_X, double F_Z, double weight, double eps_X, double eps_Z) noexcept
+cpdef int branch_of(double F_X, double F_Z, double weight, double eps_X, double eps_Z) noexcept
 
 
 @cython.final
