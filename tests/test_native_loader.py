@@ -171,3 +171,44 @@ def test_a_hot_module_is_stale_when_a_pxd_it_cimports_changed(tmp_path: Path, li
     before = native.source_digest(folder / "core.py")
     other.write_text("cdef class Thing:\n    cdef double y, x\n")
     assert native.source_digest(folder / "core.py") != before
+
+
+HELD_PY = "class Thing:\n    def __init__(self, x):\n        self.x = x\n"
+HELD_PXD = "cdef class Thing:\n    cdef public double x\n"
+USER_PY = "def twice(t):\n    return t.x * 2.0\n"
+USER_PXD = "from .held cimport Thing\n\ncpdef double twice(Thing t)\n"
+
+
+def test_a_hot_module_runs_compiled_only_beside_the_compiled_hot_modules_it_cimports(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Its initialization would import them with a plain import, which takes an extension unchecked: the loader
+    loads them first, and a dependency that runs as Python makes the dependent run as Python too."""
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delenv(native.ENV, raising=False)
+    folder = tmp_path / "tailsitter_pair" / "sub"
+    folder.mkdir(parents=True)
+    for path in (folder.parent / "__init__.py", folder / "__init__.py"):
+        path.write_text("")
+    for name, text in {"held.py": HELD_PY, "held.pxd": HELD_PXD, "user.py": USER_PY, "user.pxd": USER_PXD}.items():
+        (folder / name).write_text(text)
+    for name in ("held", "user"):
+        compile_module(folder / f"{name}.py", tmp_path)
+
+    def fresh() -> tuple[object, object]:
+        for name in [m for m in sys.modules if m.startswith("tailsitter_pair.sub.")]:
+            del sys.modules[name]
+        user = native.load("tailsitter_pair.sub", "user")  # first: it loads held through load
+        return user, sys.modules["tailsitter_pair.sub.held"]
+
+    try:
+        user, held = fresh()
+        assert native.compiled(user) and native.compiled(held) and user.twice(held.Thing(1.5)) == 3.0
+        (folder / "held.py").write_text(HELD_PY + "# changed\n")  # held's extension is stale now
+        user, held = fresh()
+        assert not native.compiled(held) and not native.compiled(user)
+        assert native.STATUS["tailsitter_pair.sub.user"] == "it cimports tailsitter_pair.sub.held, which runs as Python"
+        assert user.twice(held.Thing(1.5)) == 3.0
+    finally:
+        for name in [m for m in sys.modules if m.startswith("tailsitter_pair")]:
+            del sys.modules[name]

@@ -32,6 +32,7 @@ LOG = logging.getLogger("tailsitter.native")
 
 #: How each loaded hot module runs: "compiled", or why it runs as Python.
 STATUS: dict[str, str] = {}
+_LOADING: set[Path] = set()  # the hot modules being loaded (a cycle of cimports ends there)
 
 
 _CIMPORT = re.compile(r"^[ \t]*from[ \t]+([\w.]+)[ \t]+cimport[ \t]+([\w, \t]+)", re.MULTILINE)
@@ -116,6 +117,15 @@ def _compiled(fullname: str, py: Path) -> tuple[ModuleType | None, str]:
         return None, f"{py.stem}.pxd is not beside {py.name}, so {extension.name} cannot be checked"
     if built_from != digest:
         return None, f"{extension.name} was built from other sources than {py.name} and {py.stem}.pxd"
+    # The hot modules it cimports first, through load (a plain import by its initialization would take their
+    # extensions unchecked); it runs compiled only beside theirs, whose C types it reads.
+    root = py.parents[fullname.count(".")]
+    for dep in cimported(py.with_suffix(".pxd")):
+        if root not in dep.parents or dep.with_suffix(".py") in _LOADING:
+            continue
+        dep_package, _, dep_name = ".".join(dep.relative_to(root).with_suffix("").parts).rpartition(".")
+        if not compiled(load(dep_package, dep_name)):
+            return None, f"it cimports {dep_package}.{dep_name}, which runs as Python"
     try:
         return _exec(fullname, extension, importlib.machinery.ExtensionFileLoader), "compiled"
     except ImportError as exc:
@@ -140,7 +150,11 @@ def load(package: str, name: str) -> ModuleType:
         return module
     folder = Path(importlib.import_module(package).__file__ or "").parent
     py = folder / f"{name}.py"
-    module, status = _compiled(fullname, py)
+    _LOADING.add(py)
+    try:
+        module, status = _compiled(fullname, py)
+    finally:
+        _LOADING.discard(py)
     if module is None:
         module = _exec(fullname, py)
         (LOG.info if status.startswith(ENV) else LOG.warning)("%s runs as Python: %s", fullname, status)
