@@ -333,14 +333,16 @@ def test_the_campaigns_take_cosim_through_a_module_not_named_after_the_kernel() 
     assert not any(isinstance(v, type) and issubclass(v, Kernel) for v in vars(imports).values())
 
 
-def _imports_of(path: Path, module: str) -> set[str]:
+def _imports_of(path: Path, module: str, modules: set[str]) -> set[str]:
+    """The modules ``module`` imports: ``from P import m`` of a submodule m is P.m alone (P's own names: P)."""
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom):
             base = package.split(".")[: len(package.split(".")) - node.level + 1] if node.level else []
             target = ".".join([*base, node.module] if node.module else base) if node.level else node.module or ""
-            found |= {target, *(f"{target}.{a.name}" for a in node.names)}
+            subs = {f"{target}.{a.name}" for a in node.names} & modules
+            found |= subs if len(subs) == len(node.names) else {*subs, target}
         elif isinstance(node, ast.Import):
             found |= {a.name for a in node.names}
     return found
@@ -353,7 +355,7 @@ def test_no_import_cycle_in_cosim_or_fmus() -> None:
         for path in (ROOT / top).rglob("*.py"):
             name = ".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
             modules[name] = path
-    graph = {m: {t for t in _imports_of(p, m) if t in modules and t != m} for m, p in modules.items()}
+    graph = {m: {t for t in _imports_of(p, m, set(modules)) if t in modules and t != m} for m, p in modules.items()}
     state: dict[str, int] = {}
 
     def visit(m: str, trail: list[str]) -> None:
