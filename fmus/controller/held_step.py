@@ -17,7 +17,9 @@ P_transient eps, (P_transient B)^T eps, ...) is a row of one matrix built once p
   (:func:`rank_one_increment`).
 
 The same RK4 as stepping the gains stage by stage with the rate functions of :mod:`.laws`, to round-off
-(tests/test_held_step.py checks it), with a few array operations per communication step.
+(tests/test_held_step.py checks it). These numpy forms are the derivation and a reference: the controllers
+step with the hot modules :mod:`.core`, :mod:`.output_core` and :mod:`.held_core`, which compute the same
+stage by stage on flat buffers (tests/test_native_controller.py checks them against the rates).
 """
 
 from __future__ import annotations
