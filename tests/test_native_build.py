@@ -286,6 +286,10 @@ def test_in_a_bare_venv_the_hot_module_loads_compiled_and_falls_back_on_a_missin
     assert compiled["steps"] == 101
     assert compiled["outputs"] == no_extension["outputs"] == wrong_stamp["outputs"]
     assert compiled["outputs"] == simulate(sys.executable, [toy])[str(toy)]["outputs"]  # as in the build's Python
+    from fmus.packaging import build_fmu, find
+
+    plant = build_fmu(find("QuadBiplane"), tmp_path / "dist")  # a project FMU: its hot module compiled there too
+    assert hot_log(simulate(python, [plant])[str(plant)]) == [[0, "QuadBiplane: hot modules: compiled: plant.core"]]
 
 
 def test_a_build_without_a_c_compiler_ships_the_python_path_and_says_so(
