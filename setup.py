@@ -27,7 +27,7 @@ class BuildHotModules(build_ext):
     """``build_ext`` for the hot modules: in place (editable install, ``--inplace``) or into the build folder."""
 
     def run(self) -> None:
-        root = HERE if self.inplace else Path(self.build_lib)
+        root = HERE if self.inplace else Path(self.build_lib).resolve()
         self._written: list[str] = []
         for ext in self.extensions:
             py = root.joinpath(*ext.name.split(".")).with_suffix(".py")

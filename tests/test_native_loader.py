@@ -109,7 +109,10 @@ def _project(tmp_path: Path) -> Path:
     fmus = project / "fmus"
     (fmus / "packaging").mkdir(parents=True)
     shutil.copy2(ROOT / "setup.py", project / "setup.py")
-    (project / "pyproject.toml").write_text('[project]\nname = "toyproject"\nversion = "0"\n')
+    (project / "pyproject.toml").write_text(
+        '[project]\nname = "toyproject"\nversion = "0"\n[tool.setuptools.packages.find]\ninclude = ["fmus*"]\n'
+        '[tool.setuptools.package-data]\n"*" = ["*.pxd"]\n'
+    )
     (fmus / "__init__.py").write_text("")
     for name in ("__init__.py", "native.py", "pythons.py"):
         shutil.copy2(ROOT / "fmus" / "packaging" / name, fmus / "packaging" / name)
@@ -148,6 +151,12 @@ def test_setup_py_compiles_every_hot_module_in_place_and_again_after_it_changed(
     assert _run(project, *check).stdout == "fmus.toy.core: compiled\n"
     assert json.loads(native.stamp_path(extension).read_text())["source_sha256"] == native.source_digest(core)
     assert first["source_sha256"] != native.source_digest(core)
+
+    wheel = tmp_path / "wheel"
+    done = _run(project, "setup.py", "-q", "build", "--build-lib", str(wheel), **cache)  # a wheel's: beside its copy
+    assert done.returncode == 0, done.stderr[-2000:]
+    built = wheel / "fmus" / "toy" / extension.name
+    assert json.loads(native.stamp_path(built).read_text())["source_sha256"] == native.source_digest(core)
 
     core.write_text(CORE_PY)  # without a C compiler: the install goes on, says so, and leaves no fresh extension
     done = _run(project, "setup.py", "-q", "build_ext", "--inplace", CC="/nonexistent", **cache)
