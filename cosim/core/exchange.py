@@ -1,7 +1,7 @@
 """The exchange of one run as flat lists of calls: Gauss-Seidel propagation and the Jacobi exchange.
 
 :class:`Exchange` compiles the routes of :mod:`.plan` once the units' buffers are fixed (initialization mode) into
-lists of calls, in the kernel's order (docs/design.md section 1): the units' own bound ``read_outputs`` and
+lists of calls, in the kernel's order (docs/design.md section 1.4): the units' own bound ``read_outputs`` and
 ``write_inputs`` and one copy per route. A Real route between runs of consecutive slots copies one view of the
 source's ``out`` into one view of the destination's ``inp`` (``dst[:] = src``, a call made in C); any other Real
 route is one fancy-index copy; a route of another kind copies element by element. Running a list is one loop over
@@ -42,7 +42,7 @@ def _each(dst: list, src: list, pairs: tuple[tuple[int, int], ...]) -> None:
 
 
 def copy_call(route: Route, units: Mapping[str, Stepper], dst: Stepper) -> Call:
-    """The call that copies ``route``'s values into ``dst``'s input buffer, as :meth:`Route.copy` does."""
+    """The call that copies ``route``'s values: ``dst.inp[kind][dst_idx] = units[src].out[kind][src_idx]``."""
     src, buf = units[route.src].out[route.kind], dst.inp[route.kind]
     if route.kind != "Real":
         pairs = tuple(zip(route.dst_idx.tolist(), route.src_idx.tolist(), strict=True))
@@ -65,7 +65,7 @@ class Exchange:
         late: The units with inputs from later units, in order: written once those are fresh.
 
     Attributes:
-        gauss_seidel: The Gauss-Seidel propagation (:meth:`cosim.core.kernel.Kernel` module text).
+        gauss_seidel: The Gauss-Seidel propagation (:mod:`cosim.core.kernel`).
         jacobi: Every output read, then every input written (``after_exchange``: outputs read again).
     """
 

@@ -6,7 +6,8 @@
 - :func:`evaluation_order` sorts the units so that every direct-feedthrough input is computed before it
   is used (Gauss-Seidel by the declared dependencies); a cycle through direct feedthrough is an
   algebraic loop, which only Jacobi coupling can run.
-- :class:`Route` moves one source unit's outputs of one kind into one destination's input buffer.
+- :class:`Route` names one source unit's outputs of one kind and the destination's input slots they fill
+  (:mod:`.exchange` makes the copies).
 """
 
 from __future__ import annotations
@@ -114,15 +115,6 @@ class Route:
     dst_idx: np.ndarray
     src_idx: np.ndarray
     early: bool
-
-    def copy(self, units: Mapping[str, Stepper], dst: Stepper) -> None:
-        src = units[self.src].out[self.kind]
-        if self.kind == "Real":
-            dst.inp["Real"][self.dst_idx] = src[self.src_idx]  # type: ignore[index]
-        else:
-            buf = dst.inp[self.kind]
-            for d, s in zip(self.dst_idx.tolist(), self.src_idx.tolist(), strict=True):
-                buf[d] = src[s]  # type: ignore[index]
 
 
 def routes_into(
