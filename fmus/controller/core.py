@@ -301,6 +301,8 @@ class StateCore:
         T = self.total
         T[0] = T[1] = T[2] = 0.0
         W = bs.work
+        pp = self.pp
+        stride = bs.stride
         for i in range(12):
             Z[i] = S[i]
         for j in range(points):
@@ -315,15 +317,15 @@ class StateCore:
                     for k in range(3):
                         a += C[base + 38 + 3 * i + k] * H[6 + k]
                     Z[cur + i] = a
-                    if self.pp:
+                    if pp:
                         b = 0.0
                         for k in range(6):
                             b += C[base + 56 + 6 * i + k] * Z[prev + 6 + k]
                         Z[cur + 6 + i] = b
                     else:  # (8) does not read e_tr: it is held
                         Z[cur + 6 + i] = Z[prev + 6 + i]
-            if self.pp:  # e = x_p - x_ref, eps = e - e_tr at tau_j, for the barrier step
-                o = bs.stride * j
+            if pp:  # e = x_p - x_ref, eps = e - e_tr at tau_j, for the barrier step
+                o = stride * j
                 for i in range(6):
                     W[o + i] = H[i] - Z[cur + i]
                     W[o + 6 + i] = W[o + i] - Z[cur + 6 + i]
@@ -334,7 +336,7 @@ class StateCore:
                     for i in range(6):
                         f += mt[36 + 3 * i + cc] * (H[i] - Z[cur + i])
                     T[cc] += wt * f
-        if self.pp:
+        if pp:
             if bs.rows(points, sixth) != OK:
                 return VIOLATION
             for i in range(18):
@@ -348,7 +350,7 @@ class StateCore:
         for i in range(5, 16):
             S[12 + 3 * i + 1] = S[12 + 3 * i + 1] + (mt[54 + i] * H[9 + i]) * T[1]
             S[12 + 3 * i + 2] = S[12 + 3 * i + 2] + (mt[54 + i] * H[9 + i]) * T[2]
-        if self.pp:
+        if pp:
             for i in range(18):
                 S[60 + i] = S[60 + i] + bs.incr[i]
         cur = 12 * ((points - 1) % 2)

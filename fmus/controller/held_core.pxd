@@ -31,16 +31,19 @@ cdef class BarrierStep:
 
     cpdef int point(self, int j) noexcept
 
-    @cython.locals(W="double[::1]", sh=cython.p_int, T=cython.p_double, n=int, m=int, cc=int, last=int, j=int,
+    @cython.locals(W="double[::1]", sh=cython.p_int, T=cython.p_double, Mm=cython.p_double, Pm=cython.p_double,
+                   PB=cython.p_double, MB=cython.p_double, Gg=cython.p_double, levels=cython.p_double, stride=int,
+                   n=int, m=int, cc=int, last=int, j=int,
                    o=int, g=int, s0=int, s1=int, j0=int, j1=int, i=int, k=int, wt=double, eMe=double, ePe=double,
                    Me=double, Pe=double, level=double, h=double, sv=double, f=double, fm=double, r=double)
     cpdef int rows(self, int points, double sixth) noexcept
 
-    @cython.locals(W="double[::1]", sh=cython.p_int, n=int, oj=int, ol=int, total=double, b=int, ge=double,
+    @cython.locals(W="double[::1]", sh=cython.p_int, n=int, oj=int, ol=int, r=int, total=double, b=int, ge=double,
                    rr=double, i=int, cc=int)
     cdef double gram(self, int j, int l, int g) noexcept
 
-    @cython.locals(W="double[::1]", sh=cython.p_int, n=int, m=int, D=cython.p_double, points=int, ed=int, hg=int,
+    @cython.locals(W="double[::1]", sh=cython.p_int, n=int, m=int, D=cython.p_double, iGg=cython.p_double,
+                   incr=cython.p_double, stride=int, points=int, ed=int, hg=int,
                    j=int, o=int, cc=int, a=double, i=int, g=int, n0=double, b=int, s=double, norm=double,
                    pj=double)
     cpdef void increment(self, int substeps, double dt) noexcept

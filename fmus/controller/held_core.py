@@ -97,13 +97,15 @@ class BarrierStep:
         W = self.work
         sh = self.shape
         T = self.total
+        Mm, Pm, PB, MB, Gg, levels = self.M, self.P, self.PB, self.MB, self.Gg, self.levels
         n = self.n
         m = self.m
+        stride = self.stride
         for cc in range(m):
             T[cc] = 0.0
         last = 0 if self.lyapunov else n
         for j in range(points):
-            o = self.stride * j
+            o = stride * j
             wt = sixth * (1.0 if j == 0 or j == points - 1 else (4.0 if j % 2 == 1 else 2.0))
             for g in range(self.groups):
                 s0, s1, j0, j1 = sh[4 * g], sh[4 * g + 1], sh[4 * g + 2], sh[4 * g + 3]
@@ -113,11 +115,11 @@ class BarrierStep:
                     Me = 0.0
                     Pe = 0.0
                     for k in range(s0, s1):
-                        Me += self.M[n * i + k] * W[o + k]
-                        Pe += self.P[n * i + k] * W[o + n + k]
+                        Me += Mm[n * i + k] * W[o + k]
+                        Pe += Pm[n * i + k] * W[o + n + k]
                     eMe += Me * W[o + i]
                     ePe += Pe * W[o + n + i]
-                level = self.levels[g]
+                level = levels[g]
                 h = level - eMe
                 if not h > 0.0:
                     self.violation_h = h
@@ -128,14 +130,14 @@ class BarrierStep:
                     f = 0.0
                     fm = 0.0
                     for i in range(s0, s1):
-                        f += self.PB[m * i + cc] * W[o + n + i]
-                        fm += self.MB[m * i + cc] * W[o + last + i]
+                        f += PB[m * i + cc] * W[o + n + i]
+                        fm += MB[m * i + cc] * W[o + last + i]
                     r = f - sv * fm
                     W[o + 3 * n + cc] = r
                     T[cc] += wt * r / h
                 W[o + 3 * n + 2 * m + g] = h
             for i in range(n):
-                W[o + 2 * n + i] = self.Gg[i] * W[o + i]
+                W[o + 2 * n + i] = Gg[i] * W[o + i]
         return OK
 
     def gram(self, j: int, l: int, g: int) -> float:
@@ -145,6 +147,7 @@ class BarrierStep:
         n = self.n
         oj = self.stride * j
         ol = self.stride * l
+        r = 3 * n
         total = 0.0
         for b in range(self.blocks):
             if sh[8 + 5 * b + 4] == g:
@@ -153,7 +156,7 @@ class BarrierStep:
                     ge += W[oj + 2 * n + i] * W[ol + i]
                 rr = 0.0
                 for cc in range(sh[8 + 5 * b + 2], sh[8 + 5 * b + 3]):
-                    rr += W[oj + 3 * n + cc] * W[ol + 3 * n + cc]
+                    rr += W[oj + r + cc] * W[ol + r + cc]
                 total += ge * rr
         return total
 
@@ -170,18 +173,21 @@ class BarrierStep:
         n = self.n
         m = self.m
         D = self.D
+        iGg = self.iGg
+        incr = self.incr
+        stride = self.stride
         points = 2 * substeps + 1
         ed = 3 * n + m  # e^T D in the work buffer
         hg = 3 * n + 2 * m  # h per barrier, then p, pd, beta, c
         for j in range(points):
-            o = self.stride * j
+            o = stride * j
             for cc in range(m):
                 a = 0.0
                 for i in range(n):
                     a += W[o + i] * D[m * i + cc]
                 W[o + ed + cc] = a
         for i in range(n * m):
-            self.incr[i] = 0.0
+            incr[i] = 0.0
         for g in range(self.groups):
             n0 = 0.0
             for b in range(self.blocks):
@@ -190,11 +196,11 @@ class BarrierStep:
                     for cc in range(sh[8 + 5 * b + 2], sh[8 + 5 * b + 3]):
                         norm = 0.0
                         for i in range(n):
-                            norm += self.iGg[i] * (D[m * i + cc] * D[m * i + cc])
+                            norm += iGg[i] * (D[m * i + cc] * D[m * i + cc])
                         s += norm
                     n0 += s
             for j in range(points):
-                o = self.stride * j
+                o = stride * j
                 pj = 0.0
                 for b in range(self.blocks):
                     if sh[8 + 5 * b + 4] == g:
@@ -213,9 +219,9 @@ class BarrierStep:
                         for cc in range(sh[8 + 5 * b + 2], sh[8 + 5 * b + 3]):
                             a = 0.0
                             for j in range(points):
-                                o = self.stride * j
+                                o = stride * j
                                 a += (W[o + 2 * n + i] * W[o + hg + 4]) * W[o + 3 * n + cc]
-                            self.incr[m * i + cc] = a
+                            incr[m * i + cc] = a
 
     def rk4_rank_one(self, n0: float, g: int, substeps: int, dt: float) -> None:
         """RK4 of D' = c(tau) ||D|| O(tau) over the substeps on the coefficients beta_j of D in the basis O_j, from

@@ -58,8 +58,9 @@ cdef class OutputCore:
                    kn=double)
     cpdef int outputs(self, double[:] inp, double[:] out)
 
-    @cython.locals(base=int, s=int, n=int, points=int, bs=BarrierStep, dt=double, sixth=double, C=cython.p_double,
+    @cython.locals(base=int, s=int, n=int, points=int, bs=BarrierStep, pp=bint, stride=int, dt=double, sixth=double, C=cython.p_double,
                    S=cython.p_double, H=cython.p_double, mt=cython.p_double, X=cython.p_double, Z=cython.p_double,
-                   T=cython.p_double, W="double[::1]", i=int, j=int, k=int, cur=int, prev=int, a=double, b=double,
+                   T=cython.p_double, E=cython.p_double, sign=double, W="double[::1]", i=int, j=int, k=int, cur=int,
+                   prev=int, a=double, b=double,
                    tau=double, o=int, wt=double, xi=double, ei=double, cc=int, f=double, g=double)
     cpdef int advance(self, double t, double h)

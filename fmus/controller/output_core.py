@@ -284,9 +284,13 @@ class OutputCore:
         mt = self.mats
         X = self.xa
         Z = self.zeta
+        E = self.err
+        sign = self.c[16]
         T = self.total
         T[0] = T[1] = T[2] = 0.0
         W = bs.work
+        pp = self.pp
+        stride = bs.stride
         self.augment(H)  # x(t); x(tau) = x(t) + (tau - t) [C_p x_p - y_cmd; 0]
         for i in range(18):
             Z[i] = S[9 + i]
@@ -303,7 +307,7 @@ class OutputCore:
                     for k in range(3):
                         b += C[base + 83 + 3 * i + k] * H[9 + k]
                     Z[cur + i] = a + b
-                    if self.pp:
+                    if pp:
                         a = 0.0
                         for k in range(9):
                             a += C[base + 110 + 9 * i + k] * Z[prev + 9 + k]
@@ -311,23 +315,23 @@ class OutputCore:
                     else:  # (16) does not read e~_tr: it is held
                         Z[cur + 9 + i] = Z[prev + 9 + i]
             tau = j * h / (2 * n)
-            o = bs.stride * j
+            o = stride * j
             wt = sixth * (1.0 if j == 0 or j == points - 1 else (4.0 if j % 2 == 1 else 2.0))
             for i in range(9):
                 xi = X[i] + tau * H[6 + i] if i < 3 else X[i]
                 ei = xi - Z[cur + i]
-                if self.pp:  # e~ and eps~ at tau_j, for the barrier step
+                if pp:  # e~ and eps~ at tau_j, for the barrier step
                     W[o + i] = ei
                     W[o + 9 + i] = ei - Z[cur + 9 + i]
                 else:
-                    self.err[i] = ei
-            if not self.pp:  # (16): RK4 of sign Gamma~ pi e~^T P_y B~ is Simpson's rule on e~^T P_y B~
+                    E[i] = ei
+            if not pp:  # (16): RK4 of sign Gamma~ pi e~^T P_y B~ is Simpson's rule on e~^T P_y B~
                 for cc in range(3):
                     f = 0.0
                     for i in range(9):
-                        f += mt[132 + 3 * i + cc] * self.err[i]
+                        f += mt[132 + 3 * i + cc] * E[i]
                     T[cc] += wt * f
-        if self.pp:
+        if pp:
             if bs.rows(points, sixth) != OK:
                 return VIOLATION
             for i in range(27):
@@ -337,10 +341,10 @@ class OutputCore:
                 T[cc] = bs.total[cc]
         # commit: K~ += (sign Gamma~ pi) times the sum, K~_g += its increment, x~_ref, e~_tr, s at t + h
         for i in range(10):
-            g = self.c[16] * mt[159 + i] * H[12 + i]
+            g = sign * mt[159 + i] * H[12 + i]
             for cc in range(3):
                 S[27 + 3 * i + cc] = S[27 + 3 * i + cc] + g * T[cc]
-        if self.pp:
+        if pp:
             for i in range(27):
                 S[57 + i] = S[57 + i] + bs.incr[i]
         cur = 18 * ((points - 1) % 2)
