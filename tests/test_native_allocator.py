@@ -80,6 +80,22 @@ def test_compiled_equals_python_along_a_sweep(cores: tuple[ModuleType, ModuleTyp
     assert {int(o[3]) for o in got[0]} == {1, 2, 3, 4, 5}
 
 
+def test_the_bound_buffers_are_the_buffers_passed(cores: tuple[ModuleType, ModuleType]) -> None:
+    for core in cores:
+        free, tied = core.AllocatorCore(0.5, TMAX, True), core.AllocatorCore(0.5, TMAX, True)
+        with pytest.raises(ValueError, match=r"no buffers are bound \(AllocatorCore.bind\)"):
+            tied.bound_outputs()
+        with pytest.raises(ValueError, match="the buffers have 5 and 3 entries, not 5 and 4"):
+            tied.bind(np.zeros(5), np.zeros(3))
+        inp, out, free_out = np.zeros(5), np.zeros(4), np.zeros(4)
+        tied.bind(inp, out)
+        for k in range(3000):
+            inp[:] = [8.0 * math.sin(0.7 * k), 20.0 * math.cos(0.3 * k), 6.0 * math.sin(1.1 * k), math.sin(k), 0.3]
+            free.outputs(inp, free_out)
+            tied.bound_outputs()
+            assert bits(out) == bits(free_out)
+
+
 # ------------------------------------------ the previous (62) with math.hypot
 def _hypot_allocation(F_X, F_Z, M_y, theta_cmd, theta, l, theta_max, full):  # noqa: ANN001, ANN202, N803, E741
     """(62)-(64) with |F| = math.hypot(F_X, F_Z), as fmus/allocator/allocation.py wrote it before issue #26."""

@@ -290,9 +290,35 @@ def test_an_infinite_angle_is_refused_as_python_refuses_it(cores: tuple[ModuleTy
                 plant.advance(np.zeros(7), h)
 
 
+@pytest.mark.parametrize("direct", [False, True])
+def test_the_bound_buffers_are_the_buffers_passed(cores: tuple[ModuleType, ModuleType], direct: bool) -> None:
+    """bind() once, then bound_outputs()/bound_advance(h): the numbers of outputs(out)/advance(inp, h), to the bit."""
+    p = PlantParameters.table1()
+    for core in cores:
+        free, tied = (
+            core.PlantCore(p.constants, 1e-3, direct, [0.0, 0.0, 4.0, 0.0, 1.4, 0.0], (0.5, 0.0)) for _ in "ab"
+        )
+        inp, out, free_out = np.zeros(7), np.zeros(11), np.zeros(11)
+        tied.bind(inp, out)
+        for k in range(2000):
+            free.outputs(free_out)
+            tied.bound_outputs()
+            assert bits(out) == bits(free_out), k
+            inp[:] = _schedule(k)
+            free.advance(inp.copy(), 2e-3)
+            tied.bound_advance(2e-3)
+        assert free.get_state() == tied.get_state()
+
+
 def test_buffers_shorter_than_the_ports_are_refused(cores: tuple[ModuleType, ModuleType]) -> None:
     for core in cores:
         plant = core.PlantCore(PlantParameters().constants, 1e-3, False, [0.0] * 6, (0.0, 0.0))
+        with pytest.raises(ValueError, match=r"no buffers are bound \(PlantCore.bind\)"):
+            plant.bound_outputs()
+        with pytest.raises(ValueError, match=r"no buffers are bound"):
+            plant.bound_advance(1e-3)
+        with pytest.raises(ValueError, match="the buffers have 7 and 10 entries, not 7 and 11"):
+            plant.bind(np.zeros(7), np.zeros(10))
         with pytest.raises(ValueError, match="output buffer has 10 entries, not 11"):
             plant.outputs(np.zeros(10))
         with pytest.raises(ValueError, match="input buffer has 6 entries, not 7"):

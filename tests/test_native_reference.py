@@ -119,6 +119,21 @@ def test_compiled_equals_python_along_every_trajectory(cores: tuple[ModuleType, 
         assert np.all(np.isfinite(samples)) and samples[0].tobytes() == samples[1].tobytes(), name
 
 
+def test_the_bound_buffer_is_the_buffer_passed(cores: tuple[ModuleType, ModuleType]) -> None:
+    for core in cores:
+        for name in trajectories.NAMES:
+            free, tied = _analytic(core, name), _analytic(core, name)
+            with pytest.raises(ValueError, match=r"no buffer is bound \(ReferenceCore.bind\)"):
+                tied.bound_outputs(0.0)
+            with pytest.raises(ValueError, match="the output buffer has 5 entries, not 6"):
+                tied.bind(np.zeros(5))
+            out = np.zeros(6)
+            tied.bind(out)
+            for k in range(-10, 6000):
+                tied.bound_outputs(k * 0.01)
+                assert bits(out) == bits(_sample(free, k * 0.01))
+
+
 # ------------------------------------------------------------ the wrappers
 def test_the_wrappers_are_the_core(cores: tuple[ModuleType, ModuleType]) -> None:
     """trajectories' functions return the core's samples (the existing tests pin their values), as floats."""

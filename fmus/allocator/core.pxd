@@ -13,11 +13,16 @@ cpdef double norm(double a, double b) noexcept
 cdef class AllocatorCore:
     cdef readonly double l, theta_max, t_hat, t_upper, t_lower
     cdef readonly bint full
+    cdef bint bound
+    cdef double[:] inp_b, out_b
 
     @cython.locals(err=double)
     cpdef int thrust_hat(self, double F_X, double F_Z, double theta_cmd, double theta) noexcept
     @cython.locals(m_l=double, abs_m_l=double)
     cpdef int split(self, double T_hat, double M_y, double err) noexcept
     cpdef int allocate(self, double F_X, double F_Z, double M_y, double theta_cmd, double theta) noexcept
-    @cython.locals(case=int)
     cpdef void outputs(self, double[:] inp, double[:] out) except *
+    cpdef void bind(self, double[:] inp, double[:] out) except *
+    cpdef void bound_outputs(self) except *
+    @cython.locals(case=int)
+    cdef void _outputs(self, double[:] inp, double[:] out) noexcept

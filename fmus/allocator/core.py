@@ -81,6 +81,9 @@ class AllocatorCore:
         self.t_hat = 0.0
         self.t_upper = 0.0
         self.t_lower = 0.0
+        self.inp_b = None
+        self.out_b = None
+        self.bound = False
 
     def thrust_hat(self, F_X: float, F_Z: float, theta_cmd: float, theta: float) -> int:  # noqa: N803
         """T_hat of (62) into :attr:`t_hat`; returns the case of (62) that applied (1, 2 or 3)."""
@@ -141,6 +144,23 @@ class AllocatorCore:
         """Fill ``out`` (:data:`OUTPUTS`; the case as a float) from ``inp`` (:data:`INPUTS`)."""
         if len(inp) < _N_IN or len(out) < _N_OUT:
             raise ValueError(f"the buffers have {len(inp)} and {len(out)} entries, not {_N_IN} and {_N_OUT}")
+        self._outputs(inp, out)
+
+    def bind(self, inp, out) -> None:  # noqa: ANN001
+        """Keep ``inp`` and ``out`` for :meth:`bound_outputs`, which then acquires no buffer per call."""
+        if len(inp) < _N_IN or len(out) < _N_OUT:
+            raise ValueError(f"the buffers have {len(inp)} and {len(out)} entries, not {_N_IN} and {_N_OUT}")
+        self.inp_b = inp
+        self.out_b = out
+        self.bound = True
+
+    def bound_outputs(self) -> None:
+        """:meth:`outputs` of the buffers of :meth:`bind`."""
+        if not self.bound:
+            raise ValueError("no buffers are bound (AllocatorCore.bind)")
+        self._outputs(self.inp_b, self.out_b)
+
+    def _outputs(self, inp, out) -> None:  # noqa: ANN001
         case = self.allocate(
             float(inp[_F_X]), float(inp[_F_Z]), float(inp[_M_Y]), float(inp[_THETA_CMD]), float(inp[_THETA])
         )

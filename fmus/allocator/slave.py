@@ -25,11 +25,12 @@ class ThrustAllocator(PortSlave):
         self.core = allocator(float(v["l"]), float(v["theta_max"]), str(v["large_error_thrust"]))  # type: ignore[arg-type]
         self.inp = np.zeros(len(core.INPUTS))
         self.out = np.zeros(len(core.OUTPUTS))
+        self.core.bind(self.inp, self.out)
 
     def model_state(self) -> None:
         return None  # stateless: every attribute is built from the parameters
 
     def evaluate(self) -> None:
         self.inp[:] = _INPUTS(self.values)
-        self.core.outputs(self.inp, self.out)
+        self.core.bound_outputs()
         self.values.update(zip(_OUTPUT_NAMES, self.out.tolist(), strict=True))

@@ -18,13 +18,18 @@ cdef class PlantCore:
     cdef double y[6]
     cdef double k[24]
     cdef double h_max, fa, fb, my
-    cdef bint direct
+    cdef bint direct, bound
+    cdef double[:] inp_b, out_b
 
     cpdef list get_state(self)
     @cython.locals(i=int)
     cpdef void set_state(self, values) except *
-    @cython.locals(s='double *', c='double *', i=int, va_x=double, va_z=double, alpha=double, qbar_s=double)
     cpdef void outputs(self, double[:] out) except *
+    cpdef void bind(self, double[:] inp, double[:] out) except *
+    cpdef void bound_outputs(self) except *
+    cpdef void bound_advance(self, double h) except *
+    @cython.locals(s='double *', c='double *', i=int, va_x=double, va_z=double, alpha=double, qbar_s=double)
+    cdef void _outputs(self, double[:] out) noexcept
     cpdef void hold(self, double a, double b, double m_y, double w_x, double w_z)
     @cython.locals(c='double *', k='double *', fx=double, fz=double, va_x=double, va_z=double, alpha=double,
                    qbar_s=double, lift=double, drag=double, m_a=double, gamma=double, sg=double, cg=double)
@@ -34,5 +39,6 @@ cdef class PlantCore:
     @cython.locals(r=double, n=long, dt=double, half=double, sixth=double, x='double *', y='double *',
                    k='double *', j=int)
     cdef int _integrate(self, double h) except -1
-    @cython.locals(t_u=double, t_l=double)
     cpdef void advance(self, double[:] inp, double h) except *
+    @cython.locals(t_u=double, t_l=double)
+    cdef int _advance(self, double[:] inp, double h) except -1

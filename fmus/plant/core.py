@@ -83,6 +83,9 @@ class PlantCore:
         self.fa = 0.0
         self.fb = 0.0
         self.my = 0.0
+        self.inp_b = None
+        self.out_b = None
+        self.bound = False
         self.set_state([float(v) for v in state] + [float(wind[0]), float(wind[1])])
 
     def get_state(self) -> list:
@@ -103,6 +106,30 @@ class PlantCore:
         """Fill ``out`` (:data:`OUTPUTS`): the state, then alpha, gamma, L, D, M_a of the state in the held wind."""
         if len(out) < _N_OUT:
             raise ValueError(f"the output buffer has {len(out)} entries, not {_N_OUT}")
+        self._outputs(out)
+
+    def bind(self, inp, out) -> None:  # noqa: ANN001
+        """Keep ``inp`` (:data:`INPUTS`) and ``out`` (:data:`OUTPUTS`) for :meth:`bound_outputs` and
+        :meth:`bound_advance`, which then acquire no buffer per call."""
+        if len(inp) < _N_IN or len(out) < _N_OUT:
+            raise ValueError(f"the buffers have {len(inp)} and {len(out)} entries, not {_N_IN} and {_N_OUT}")
+        self.inp_b = inp
+        self.out_b = out
+        self.bound = True
+
+    def bound_outputs(self) -> None:
+        """:meth:`outputs` into the buffer of :meth:`bind`."""
+        if not self.bound:
+            raise ValueError("no buffers are bound (PlantCore.bind)")
+        self._outputs(self.out_b)
+
+    def bound_advance(self, h: float) -> None:
+        """:meth:`advance` with the inputs in the buffer of :meth:`bind`."""
+        if not self.bound:
+            raise ValueError("no buffers are bound (PlantCore.bind)")
+        self._advance(self.inp_b, h)
+
+    def _outputs(self, out) -> None:  # noqa: ANN001
         s = self.state
         c = self.c
         for i in range(6):
@@ -209,6 +236,9 @@ class PlantCore:
         """
         if len(inp) < _N_IN:
             raise ValueError(f"the input buffer has {len(inp)} entries, not {_N_IN}")
+        self._advance(inp, h)
+
+    def _advance(self, inp, h: float) -> int:  # noqa: ANN001
         self.wind[0] = float(inp[_W_X])
         self.wind[1] = float(inp[_W_Z])
         if self.direct:
@@ -221,4 +251,4 @@ class PlantCore:
             self.fa = t_u + t_l
             self.fb = 0.0
             self.my = self.c[2] * (t_l - t_u)
-        self._integrate(h)
+        return self._integrate(h)

@@ -31,14 +31,15 @@ class QuadBiplane(PortSlave):
         self.core = core.PlantCore(params.constants, float(v["h_max"]), direct, state, wind)  # type: ignore[arg-type]
         self.inp = np.zeros(len(core.INPUTS))
         self.out = np.zeros(len(core.OUTPUTS))
+        self.core.bind(self.inp, self.out)
 
     def evaluate(self) -> None:
-        self.core.outputs(self.out)
+        self.core.bound_outputs()
         self.values.update(zip(_OUTPUT_NAMES, self.out.tolist(), strict=True))
 
     def advance(self, t: float, h: float) -> None:
         self.inp[:] = _INPUTS(self.values)
-        self.core.advance(self.inp, h)
+        self.core.bound_advance(h)
 
     def model_state(self) -> list[float]:
         return self.core.get_state()  # [x, z, vx, vz, theta, q, w_x, w_z]

@@ -24,10 +24,15 @@ cdef class ReferenceCore:
     cdef readonly int kind
     cdef double[:] table
     cdef Py_ssize_t n, o_vx, o_vz, o_ax, o_az, o_z_poly
+    cdef double[:] out_b
+    cdef bint bound
 
     @cython.locals(n=Py_ssize_t, o_t=Py_ssize_t, o_x=Py_ssize_t, o_z=Py_ssize_t, i=Py_ssize_t, dt=double)
     cdef void _csv(self, double t, double[:] out) noexcept
     @cython.locals(i=int)
     cdef void _c1(self, double t, double[:] out) noexcept
-    @cython.locals(kind=int)
     cpdef void outputs(self, double t, double[:] out) except *
+    cpdef void bind(self, double[:] out) except *
+    cpdef void bound_outputs(self, double t) except *
+    @cython.locals(kind=int)
+    cdef void _outputs(self, double t, double[:] out) noexcept

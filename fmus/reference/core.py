@@ -251,6 +251,8 @@ class ReferenceCore:
         self.o_ax = -1
         self.o_az = -1
         self.o_z_poly = 0
+        self.out_b = None
+        self.bound = False
         if kind == _CSV:
             self.n = int(table[0])
             self.o_vx = int(table[1])
@@ -292,6 +294,22 @@ class ReferenceCore:
         """Fill ``out`` (:data:`OUTPUTS`) with the trajectory at time ``t`` [s]; t < 0 holds the t = 0 value."""
         if len(out) < _N_OUT:
             raise ValueError(f"the output buffer has {len(out)} entries, not {_N_OUT}")
+        self._outputs(t, out)
+
+    def bind(self, out) -> None:  # noqa: ANN001
+        """Keep ``out`` for :meth:`bound_outputs`, which then acquires no buffer per call."""
+        if len(out) < _N_OUT:
+            raise ValueError(f"the output buffer has {len(out)} entries, not {_N_OUT}")
+        self.out_b = out
+        self.bound = True
+
+    def bound_outputs(self, t: float) -> None:
+        """:meth:`outputs` into the buffer of :meth:`bind`."""
+        if not self.bound:
+            raise ValueError("no buffer is bound (ReferenceCore.bind)")
+        self._outputs(t, self.out_b)
+
+    def _outputs(self, t: float, out) -> None:  # noqa: ANN001
         kind = self.kind
         if kind == _STATE_TRACKING:
             state_tracking(t, out)

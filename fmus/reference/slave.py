@@ -23,10 +23,11 @@ class Reference(PortSlave):
         values = self.values
         self.core = reference_core(str(values["trajectory"]), str(values["trajectory_file"]), search)
         self.out = np.zeros(len(core.OUTPUTS))
+        self.core.bind(self.out)
         self.time = self.start_time
 
     def evaluate(self) -> None:
-        self.core.outputs(self.time, self.out)
+        self.core.bound_outputs(self.time)
         self.values.update(zip(_OUTPUT_NAMES, self.out.tolist(), strict=True))
 
     def advance(self, t: float, h: float) -> None:
