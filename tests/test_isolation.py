@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -16,22 +17,23 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from fmus.controller.parameters import ControllerParams
+from fmus.controller.state_tracking import StateTrackingController
 from fmus.packaging import CATALOG, build_fmu, find
 from fmus.packaging.stage import FMUS_ROOT
 
-EULER = '''
+ONE_SUBSTEP = """
 
-def rk4(f, t, x, h, h_max):
-    """Another version of the shared helper: explicit Euler with the same substeps."""
-    n = substeps(h, h_max)
-    dt = h / n
-    for i in range(n):
-        x = x + dt * f(t + i * dt, x)
-    return x
-'''
+def substeps(h, h_max):
+    \"\"\"Another version of the shared helper: one substep, whatever h_max.\"\"\"
+    return 1
+"""
+
+#: Plant inputs held at hover, gains that hold the weight, a command 5 cm ahead (x_ref leaves x_p: the gains move).
+HOVER = {"theta": math.pi / 2, "K_hat0_scale": 1.0, "x_user": 0.05}
 
 
-def _instance(path: Path, name: str, workdir: Path) -> FMU2Slave:
+def _controller(path: Path, name: str, workdir: Path) -> FMU2Slave:
     md = read_model_description(str(path))
     unzip = extract(str(path), unzipdir=str(workdir / name))
     fmu = FMU2Slave(
@@ -39,7 +41,7 @@ def _instance(path: Path, name: str, workdir: Path) -> FMU2Slave:
     )
     fmu.instantiate()
     vrs = {v.name: v.valueReference for v in md.modelVariables}
-    fmu.setReal([vrs["rho"], vrs["T_upper"], vrs["T_lower"], vrs["h_max"]], [0.0, 0.0, 0.0, 0.01])
+    fmu.setReal([vrs[k] for k in HOVER], list(HOVER.values()))
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
@@ -47,31 +49,46 @@ def _instance(path: Path, name: str, workdir: Path) -> FMU2Slave:
     return fmu
 
 
-def test_two_builds_with_different_shared_helpers_run_side_by_side(tmp_path: Path) -> None:
-    """A plant built with an Euler version of fmus/common/integrate.py and one built with RK4, in one process."""
+def _gains_in_process(steps: int, h: float) -> float:
+    """K_norm after ``steps`` held steps of the installed controller at hover (the FMUs' inputs)."""
+    ctrl = StateTrackingController(ControllerParams.from_values({"K_hat0_scale": 1.0}))
+    plant, reference = [0.0, 0.0, 0.0, 0.0, math.pi / 2, 0.0], [0.05, 0.0, 0.0, 0.0, 0.0, 0.0]
+    for k in range(steps):
+        ctrl.outputs(k * h, plant, reference)
+        ctrl.advance(k * h, h)
+    return ctrl.outputs(steps * h, plant, reference)["K_norm"]
+
+
+def test_two_builds_with_different_shared_helpers_run_side_by_side(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A controller built with another fmus/common/integrate.substeps (one RK4 substep per step) and the project's
+    (ten of h_max_ctrl = 1 ms in a 10 ms step), in one process: each flies its own code."""
     tree = tmp_path / "fmus"
-    shutil.copytree(FMUS_ROOT, tree, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(FMUS_ROOT, tree, ignore=shutil.ignore_patterns("__pycache__", "*.so", "*.so.json"))
     helper = tree / "common" / "integrate.py"
-    helper.write_text(helper.read_text() + EULER)
-    spec = find("QuadBiplane")
-    euler_fmu = build_fmu(spec, tmp_path / "euler", root=tree)
-    rk4_fmu = build_fmu(spec, tmp_path / "rk4")
+    helper.write_text(helper.read_text() + ONE_SUBSTEP)
+    spec = find("MRACController")
+    other_fmu = build_fmu(spec, tmp_path / "other", root=tree)
+    own_fmu = build_fmu(spec, tmp_path / "own")
+    steps, h = 50, 0.01
     # Load the other build first: the first one loaded must not win.
-    euler = _instance(euler_fmu, "euler", tmp_path)
-    rk4 = _instance(rk4_fmu, "rk4", tmp_path)
+    other = _controller(other_fmu, "other", tmp_path)
+    own = _controller(own_fmu, "own", tmp_path)
     try:
-        for k in range(100):
-            euler.doStep(k * 0.01, 0.01)
-            rk4.doStep(k * 0.01, 0.01)
-        z_euler = euler.getReal([euler.vrs["z"]])[0]
-        z_rk4 = rk4.getReal([rk4.vrs["z"]])[0]
+        for k in range(steps):
+            for f in (other, own):
+                f.getReal([f.vrs["F_X"]])  # the outputs at t_k: what the step holds
+                f.doStep(k * h, h)
+        k_other, k_own = (f.getReal([f.vrs["K_norm"]])[0] for f in (other, own))
     finally:
-        for f in (euler, rk4):
+        for f in (other, own):
             f.terminate()
             f.freeInstance()
-    g, t, dt = 9.81, 1.0, 0.01
-    assert z_rk4 == pytest.approx(g * t**2 / 2, abs=1e-12)  # RK4 is exact on a quadratic
-    assert z_euler == pytest.approx(g * t**2 / 2 - g * t * dt / 2, abs=1e-12)  # Euler's known defect
+    assert k_own == _gains_in_process(steps, h)
+    monkeypatch.setattr("fmus.controller.state_tracking.substeps", lambda h, h_max: 1)
+    assert k_other == _gains_in_process(steps, h)
+    assert k_other != k_own  # the two codes differ where the test looks
 
 
 #: What pip prints when it cannot reach an index (offline machine), as opposed to a real install failure.
