@@ -327,6 +327,16 @@ def test_buffers_shorter_than_the_ports_are_refused(cores: tuple[ModuleType, Mod
             plant.set_state([0.0] * 7)
 
 
+def test_aero_is_the_cores_and_tells_signed_zero_parameters_apart() -> None:
+    """aero() keeps a core per parameter set: -0.0 and 0.0 coefficients give the signs of zero a fresh core gives."""
+    s = [0.0, 0.0, 3.0, 0.0, 1.2, 0.0]
+    for p in (PlantParameters(C_l0=0.0, C_la=0.0), PlantParameters(C_l0=-0.0, C_la=-0.0)):
+        out = np.zeros(11)
+        dynamics.core.PlantCore(p.constants, 1e-3, False, s, (0.0, 0.0)).outputs(out)
+        assert bits(dynamics.aero(np.array(s), p)) == bits(out[6:])
+        assert math.copysign(1.0, dynamics.aero(np.array(s), p).L) == math.copysign(1.0, p.C_l0)
+
+
 # ------------------------------------------------------------ the slave
 def test_the_slave_is_the_core() -> None:
     """The FMU's values in, the core's numbers out: 500 steps of the schedule through set_real/do_step/get_real."""

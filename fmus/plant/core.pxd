@@ -28,8 +28,11 @@ cdef class PlantCore:
     cpdef void bind(self, double[:] inp, double[:] out) except *
     cpdef void bound_outputs(self) except *
     cpdef void bound_advance(self, double h) except *
-    @cython.locals(s='double *', c='double *', i=int, va_x=double, va_z=double, alpha=double, qbar_s=double)
+    @cython.locals(s='double *', i=int)
     cdef void _outputs(self, double[:] out) noexcept
+    cpdef void aero(self, double vx, double vz, double theta, double w_x, double w_z, double[:] out) except *
+    @cython.locals(c='double *', va_x=double, va_z=double, alpha=double, qbar_s=double)
+    cdef void _aero(self, double vx, double vz, double theta, double w_x, double w_z, double[:] out, int o) noexcept
     cpdef void hold(self, double a, double b, double m_y, double w_x, double w_z)
     @cython.locals(c='double *', k='double *', fx=double, fz=double, va_x=double, va_z=double, alpha=double,
                    qbar_s=double, lift=double, drag=double, m_a=double, gamma=double, sg=double, cg=double)

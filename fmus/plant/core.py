@@ -131,18 +131,28 @@ class PlantCore:
 
     def _outputs(self, out) -> None:  # noqa: ANN001
         s = self.state
-        c = self.c
         for i in range(6):
             out[i] = s[i]
-        va_x = s[2] - self.wind[0]
-        va_z = s[3] - self.wind[1]
+        self._aero(s[2], s[3], s[4], self.wind[0], self.wind[1], out, _ALPHA)
+
+    def aero(self, vx: float, vz: float, theta: float, w_x: float, w_z: float, out) -> None:  # noqa: ANN001
+        """alpha, gamma, L, D, M_a at ``(vx, vz, theta)`` in the wind ``(w_x, w_z)`` into ``out[0:5]`` (reads the
+        parameters only: a core may serve any number of callers)."""
+        if len(out) < 5:
+            raise ValueError(f"the output buffer has {len(out)} entries, not 5")
+        self._aero(vx, vz, theta, w_x, w_z, out, 0)
+
+    def _aero(self, vx: float, vz: float, theta: float, w_x: float, w_z: float, out, o: int) -> None:  # noqa: ANN001
+        c = self.c
+        va_x = vx - w_x
+        va_z = vz - w_z
         alpha = angle_of_attack(va_x, va_z)
         qbar_s = c[0] * (va_x * va_x + va_z * va_z) * c[1]
-        out[_ALPHA] = alpha
-        out[_ALPHA + 1] = s[4] - alpha
-        out[_ALPHA + 2] = qbar_s * (c[6] + c[7] * alpha)
-        out[_ALPHA + 3] = qbar_s * (c[8] + c[9] * alpha)
-        out[_ALPHA + 4] = qbar_s * c[2] * (c[10] + c[11] * alpha)
+        out[o] = alpha
+        out[o + 1] = theta - alpha
+        out[o + 2] = qbar_s * (c[6] + c[7] * alpha)
+        out[o + 3] = qbar_s * (c[8] + c[9] * alpha)
+        out[o + 4] = qbar_s * c[2] * (c[10] + c[11] * alpha)
 
     def hold(self, a: float, b: float, m_y: float, w_x: float, w_z: float) -> None:
         """Hold the actuation and the wind: thrust sum ``a`` (``b`` unused), or with ``direct`` F_X = a, F_Z = b."""

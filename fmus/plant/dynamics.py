@@ -40,7 +40,7 @@ import math
 from array import array
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -56,7 +56,6 @@ STATE_NAMES = ("x", "z", "vx", "vz", "theta", "q")
 Wind = tuple[float, float]
 NO_WIND: Wind = (0.0, 0.0)
 _AT_REST = (0.0,) * 6
-_OUTPUTS_ZERO = (0.0,) * len(core.OUTPUTS)
 
 
 @dataclass(frozen=True)
@@ -117,6 +116,11 @@ class PlantParameters:
             self.C_ma,
         )
 
+    @cached_property
+    def constant_bits(self) -> bytes:
+        """The bytes of :attr:`constants` (a key that tells -0.0 from 0.0, which equality does not)."""
+        return array("d", self.constants).tobytes()
+
     @classmethod
     def table1(cls) -> PlantParameters:
         """Table 1 (Sec V.A, state tracking)."""
@@ -136,6 +140,9 @@ class Aero(NamedTuple):
     L: float  #: lift 0.5 rho |v|^2 S C_l(alpha) [N]
     D: float  #: drag 0.5 rho |v|^2 S C_d(alpha) [N]
     M_a: float  #: aerodynamic moment 0.5 rho |v|^2 S l C_m(alpha) [N.m]
+
+
+_AERO_ZERO = (0.0,) * len(Aero._fields)
 
 
 def initial_state(
@@ -164,10 +171,16 @@ def aero(state: np.ndarray, p: PlantParameters, wind: Wind = NO_WIND) -> Aero:
     ``L``, ``D`` and ``M_a`` as defined after (45) and (47), with (51)-(53), of the airspeed (:func:`airspeed`);
     :meth:`.core.PlantCore.outputs` computes them.
     """
-    values = state.tolist() if isinstance(state, np.ndarray) else [float(v) for v in state]
-    out = array("d", _OUTPUTS_ZERO)
-    _core(p, False, values, wind).outputs(out)
-    return Aero(*out[6:])
+    _, _, vx, vz, theta, _ = state.tolist() if isinstance(state, np.ndarray) else map(float, state)
+    out = array("d", _AERO_ZERO)
+    _aero_core(p.constant_bits).aero(vx, vz, theta, float(wind[0]), float(wind[1]), out)
+    return Aero(*out)
+
+
+@lru_cache(maxsize=64)
+def _aero_core(constant_bits: bytes) -> core.PlantCore:
+    """A core of these parameters for :func:`aero` (whose :meth:`.core.PlantCore.aero` reads only them)."""
+    return core.PlantCore(array("d", constant_bits), 1e-3, False, _AT_REST, NO_WIND)
 
 
 def thrust_forces(theta: float, T_upper: float, T_lower: float, l: float) -> tuple[float, float, float]:
