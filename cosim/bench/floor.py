@@ -157,10 +157,11 @@ class ReferenceUnit(FloorUnit):
     def build(self) -> None:
         v = self.values
         self.core = reference_core(str(v["trajectory"]), str(v["trajectory_file"]))
+        self.core.bind(self.out["Real"])  # the kernel keeps its buffers for the run: no buffer acquired per call
         self.time = self.start_time
 
     def evaluate(self) -> None:
-        self.core.outputs(self.time, self.out["Real"])
+        self.core.bound_outputs(self.time)
 
     def advance(self, t: float, h: float) -> None:
         self.time = t + h
@@ -181,12 +182,13 @@ class PlantUnit(FloorUnit):
         direct = v["actuation"] == "direct-forces"
         wind = (inputs["w_x"], inputs["w_z"])
         self.core = plant_core.PlantCore(params.constants, float(v["h_max"]), direct, state, wind)  # type: ignore[arg-type]
+        self.core.bind(self.inp["Real"], self.out["Real"])
 
     def evaluate(self) -> None:
-        self.core.outputs(self.out["Real"])
+        self.core.bound_outputs()
 
     def advance(self, t: float, h: float) -> None:
-        self.core.advance(self.inp["Real"], h)
+        self.core.bound_advance(h)
 
 
 class AllocatorUnit(FloorUnit):
@@ -198,9 +200,10 @@ class AllocatorUnit(FloorUnit):
     def build(self) -> None:
         v = self.values
         self.core = allocator(float(v["l"]), float(v["theta_max"]), str(v["large_error_thrust"]))  # type: ignore[arg-type]
+        self.core.bind(self.inp["Real"], self.out["Real"])
 
     def evaluate(self) -> None:
-        self.core.outputs(self.inp["Real"], self.out["Real"])
+        self.core.bound_outputs()
 
 
 _MRAC_RECORDED = tuple(p for p in CONTROLLER_PORTS if p.causality != OUTPUT or p.name in MRAC_OUTPUTS)
