@@ -14,7 +14,6 @@ from .core.kernel import Kernel
 from .core.master import Master
 from .core.results import Results
 from .core.selection import Recording, interval_steps
-from .core.stops import StopRules
 from .core.system import System, fmu_filename, fmu_path, read_recording
 from .loop.disturbances import Disturbances
 from .loop.systems import BUILTIN, NO_DISTURBANCES, closed_loop, load, with_disturbances
@@ -236,7 +235,7 @@ def check(
     """
     grid = TimeGrid(0.0, run.stop_time, run.step)
     with make_kernel(run.system, fmu_dir, coupling, engine) as kernel:
-        StopRules(kernel.real_columns, run_limits(run, limits), stop_on_ground, components=list(kernel.units))
+        kernel.stop_rules(run_limits(run, limits), stop_on_ground)
         chosen = kernel.selection(recording_for(run), grid)
         kernel.initialize(0.0, run.stop_time)
     rows = f", a row every {chosen.every} steps and the last" if chosen.every > 1 else ""
