@@ -368,3 +368,26 @@ def test_output_core_step_is_rk4_of_the_rates(design: str, law: str, h: float) -
     np.testing.assert_allclose(c.x_ref, c._ref.step(x_ref0, h, y_ref), rtol=1e-12, atol=1e-15)  # (13)
     if c.laws.pp:
         np.testing.assert_allclose(c.e_tr, c._tr.step(e_tr0, h), rtol=1e-9, atol=1e-18)  # (41), fast: -1e4
+
+
+@pytest.mark.parametrize("kind", ["state", "output"])
+def test_bound_buffers_evaluate_as_outputs(kind: str) -> None:
+    """core.bind(inp, out) then core.evaluate() is core.outputs(inp, out) on buffers taken once (numpy here)."""
+    make = StateTrackingController if kind == "state" else OutputTrackingController
+    a, b = make(), make()
+    assert a.core.evaluate() == 6 and not a.core.bound  # NOT_BOUND: nothing read, nothing written
+    n = len(BUFFER) if kind == "state" else len(output_tracking.BUFFER)
+    inp, out, want = np.zeros(len(INPUTS)), np.zeros(n), array("d", bytes(8 * n))
+    a.start(0.0, PLANT)
+    a.core.bind(inp, out)
+    t = 0.0
+    for step in range(5):
+        inp[:] = [*(PLANT[k] for k in INPUTS[:6]), *(REF[k] for k in INPUTS[6:])]
+        inp[0] += 0.01 * step  # the bound buffer is read afresh at every call
+        assert a.core.evaluate() == 0
+        b.outputs_into(t, array("d", inp.tolist()), want)
+        assert out.tobytes() == want.tobytes()
+        a.advance(t, 0.001)
+        b.advance(t, 0.001)
+        t += 0.001
+    assert a.k.tobytes() == b.k.tobytes()

@@ -6,7 +6,7 @@ from fmus.controller.held_core cimport BarrierStep
 
 cdef double SLOPE, HALF_PI, LARGEST
 cdef int N_OUT, N_HELD, SLOTS, SLOT
-cdef int OK, VIOLATION, NOT_HOLDING, BAD_STEP, NO_TRANSITION, NO_ROOM
+cdef int OK, VIOLATION, NOT_HOLDING, BAD_STEP, NO_TRANSITION, NO_ROOM, NOT_BOUND
 
 @cython.locals(dz=double)
 cpdef int command_pitch_branch(double F_X, double F_Z, double weight, double eps_X, double eps_Z) noexcept
@@ -28,6 +28,9 @@ cdef class StateCore:
     cdef double err[6]
     cdef double zeta[24]
     cdef double total[3]
+    cdef public bint bound
+    cdef double[:] bound_inp
+    cdef double[:] bound_out
 
     @cython.locals(base=int, i=int)
     cpdef void install(self, double h, int n, double[:] Phi, double[:] Gam, double[:] Phi_tr)
@@ -57,10 +60,14 @@ cdef class StateCore:
                    F_X=double, F_Z=double, branch=int, theta_cmd=double, r1=double, ci=double, u_in=double,
                    M_y=double, eMe=double, inner=double, outer=double, Me=double, Mb=double, h_in=double,
                    h_out=double, h_e=double)
-    cpdef int outputs(self, double[:] inp, double[:] out)
+    cpdef int outputs(self, double[:] inp, double[:] out) noexcept
+
+    cpdef void bind(self, double[:] inp, double[:] out)
+
+    cpdef int evaluate(self) noexcept
 
     @cython.locals(base=int, s=int, n=int, points=int, bs=BarrierStep, pp=bint, stride=int, dt=double, sixth=double, C=cython.p_double,
                    S=cython.p_double, H=cython.p_double, mt=cython.p_double, Z=cython.p_double, T=cython.p_double,
                    W="double[::1]", i=int, j=int, k=int, cur=int, prev=int, a=double, b=double, o=int, wt=double,
                    cc=int, f=double)
-    cpdef int advance(self, double t, double h)
+    cpdef int advance(self, double t, double h) noexcept

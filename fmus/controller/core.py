@@ -38,8 +38,8 @@ N_HELD = 25
 SLOTS = 4
 #: Doubles of one cache slot: h, n, then over half a substep Phi (6x6), Gamma (6x3) of (3), Phi_transient (6x6) of (31).
 SLOT = 92
-#: Return codes of :meth:`StateCore.advance`.
-OK, VIOLATION, NOT_HOLDING, BAD_STEP, NO_TRANSITION, NO_ROOM = 0, 1, 2, 3, 4, 5
+#: Return codes of :meth:`StateCore.advance` and :meth:`StateCore.evaluate`.
+OK, VIOLATION, NOT_HOLDING, BAD_STEP, NO_TRANSITION, NO_ROOM, NOT_BOUND = 0, 1, 2, 3, 4, 5, 6
 LARGEST = 1.7976931348623157e308
 
 
@@ -99,6 +99,7 @@ class StateCore:
         self.t = 0.0
         self.advanced = False
         self.holding = False
+        self.bound = False
 
     # ------------------------------------------------------------------ state
     def install(self, h: float, n: int, Phi, Gam, Phi_tr) -> None:
@@ -265,6 +266,19 @@ class StateCore:
             out[34], out[35], out[36] = branch, h_in, h_out
         self.holding = True
         return OK
+
+    def bind(self, inp, out) -> None:
+        """Keep ``inp`` and ``out`` for :meth:`evaluate`: a host whose buffers stay the same takes them once,
+        not at every call (a typed buffer taken from Python costs about as much as the outputs themselves)."""
+        self.bound_inp = inp
+        self.bound_out = out
+        self.bound = True
+
+    def evaluate(self) -> int:
+        """:meth:`outputs` on the buffers of :meth:`bind`; NOT_BOUND if there are none."""
+        if not self.bound:
+            return NOT_BOUND
+        return self.outputs(self.bound_inp, self.bound_out)
 
     # ---------------------------------------------------------------- advance
     def advance(self, t: float, h: float) -> int:

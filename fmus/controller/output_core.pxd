@@ -6,7 +6,7 @@ from fmus.controller.held_core cimport BarrierStep
 
 cdef int N_OUT, SLOTS, SLOT
 cdef double HALF_PI, LARGEST
-cdef int OK, VIOLATION, NOT_HOLDING, BAD_STEP, NO_TRANSITION, NO_ROOM
+cdef int OK, VIOLATION, NOT_HOLDING, BAD_STEP, NO_TRANSITION, NO_ROOM, NOT_BOUND
 
 @cython.locals(dz=double)
 cpdef int branch_of(double F_X, double F_Z, double weight, double eps_X, double eps_Z) noexcept
@@ -27,6 +27,9 @@ cdef class OutputCore:
     cdef double err[9]
     cdef double zeta[36]
     cdef double total[3]
+    cdef public bint bound
+    cdef double[:] bound_inp
+    cdef double[:] bound_out
 
     @cython.locals(base=int, i=int)
     cpdef void install(self, double h, int n, double[:] Phi, double[:] Gam, double[:] Phi_tr)
@@ -56,11 +59,15 @@ cdef class OutputCore:
                    u1=double, u2=double, g0=double, g1=double, g2=double, F_X=double, F_Z=double, branch=int,
                    theta_cmd=double, M_y=double, eMe=double, inner=double, outer=double, Me=double, Mb=double,
                    kn=double)
-    cpdef int outputs(self, double[:] inp, double[:] out)
+    cpdef int outputs(self, double[:] inp, double[:] out) noexcept
+
+    cpdef void bind(self, double[:] inp, double[:] out)
+
+    cpdef int evaluate(self) noexcept
 
     @cython.locals(base=int, s=int, n=int, points=int, bs=BarrierStep, pp=bint, stride=int, dt=double, sixth=double, C=cython.p_double,
                    S=cython.p_double, H=cython.p_double, mt=cython.p_double, X=cython.p_double, Z=cython.p_double,
                    T=cython.p_double, E=cython.p_double, sign=double, W="double[::1]", i=int, j=int, k=int, cur=int,
                    prev=int, a=double, b=double,
                    tau=double, o=int, wt=double, xi=double, ei=double, cc=int, f=double, g=double)
-    cpdef int advance(self, double t, double h)
+    cpdef int advance(self, double t, double h) noexcept

@@ -32,8 +32,8 @@ SLOT = 191
 #: pi / 2, branch 5 of (58) (``0.5 * math.pi``).
 HALF_PI = 1.5707963267948966
 LARGEST = 1.7976931348623157e308
-#: Return codes of :meth:`OutputCore.advance` (those of :meth:`.core.StateCore.advance`).
-OK, VIOLATION, NOT_HOLDING, BAD_STEP, NO_TRANSITION, NO_ROOM = 0, 1, 2, 3, 4, 5
+#: Return codes of :meth:`OutputCore.advance` and :meth:`OutputCore.evaluate` (those of :mod:`.core`).
+OK, VIOLATION, NOT_HOLDING, BAD_STEP, NO_TRANSITION, NO_ROOM, NOT_BOUND = 0, 1, 2, 3, 4, 5, 6
 
 
 def branch_of(F_X: float, F_Z: float, weight: float, eps_X: float, eps_Z: float) -> int:
@@ -85,6 +85,7 @@ class OutputCore:
         self.t = 0.0
         self.advanced = False
         self.holding = False
+        self.bound = False
 
     # ------------------------------------------------------------------ state
     def install(self, h: float, n: int, Phi, Gam, Phi_tr) -> None:
@@ -253,6 +254,19 @@ class OutputCore:
             out[35], out[36], out[37] = X[0], X[1], X[2]
         self.holding = True
         return OK
+
+    def bind(self, inp, out) -> None:
+        """Keep ``inp`` and ``out`` for :meth:`evaluate`: a host whose buffers stay the same takes them once,
+        not at every call (a typed buffer taken from Python costs about as much as the outputs themselves)."""
+        self.bound_inp = inp
+        self.bound_out = out
+        self.bound = True
+
+    def evaluate(self) -> int:
+        """:meth:`outputs` on the buffers of :meth:`bind`; NOT_BOUND if there are none."""
+        if not self.bound:
+            return NOT_BOUND
+        return self.outputs(self.bound_inp, self.bound_out)
 
     # ---------------------------------------------------------------- advance
     def advance(self, t: float, h: float) -> int:
