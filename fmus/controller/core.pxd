@@ -2,7 +2,7 @@
 cimport cython
 from libc.math cimport atan2, cos, sin, sqrt
 
-from fmus.controller.held_core cimport BarrierStep
+from .held_core cimport BarrierStep
 
 cdef double SLOPE, HALF_PI, LARGEST
 cdef int N_OUT, N_HELD, SLOTS, SLOT

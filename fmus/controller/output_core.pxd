@@ -2,7 +2,7 @@
 cimport cython
 from libc.math cimport atan2, cos, sin, sqrt
 
-from fmus.controller.held_core cimport BarrierStep
+from .held_core cimport BarrierStep
 
 cdef int N_OUT, SLOTS, SLOT
 cdef double HALF_PI, LARGEST
