@@ -217,17 +217,19 @@ class MracUnit(FloorUnit):
 
     def build(self) -> None:
         self.ctrl = StateTrackingController(ControllerParams.from_values(self.values))  # type: ignore[arg-type]
+        # the Real buffers are the core's layout: INPUTS in, the OUTPUTS prefix of BUFFER out
+        self.ctrl.core.bind(self.inp["Real"], self.out["Real"])
         self.time = self.start_time
 
     def evaluate(self) -> None:
-        # the Real buffers are the core's layout: INPUTS in, the OUTPUTS prefix of BUFFER out (one call)
         if not self.ctrl.advanced:  # as the FMU: the host may set the initial inputs after initialization
             self.ctrl.start(self.start_time, self.inp["Real"][:6])
-        self.ctrl.outputs_into(self.time, self.inp["Real"], self.out["Real"])
+        self.ctrl.core.evaluate()
 
     def advance(self, t: float, h: float) -> None:
         try:
-            self.ctrl.advance(t, h)
+            if self.ctrl.core.advance(t, h):  # not done: a new step length to install, or the reason to raise
+                self.ctrl.advance(t, h)
         except BarrierViolation as exc:  # as the FMU: the step is refused with the barrier's message
             self.failed = "error"
             raise CallFailed(self.name, "fmi2DoStep", ERROR, f"MRACController: t = {t:g} s: {exc}") from None
