@@ -53,7 +53,10 @@ case = json.loads(sys.argv[1])
 run = runner.prepare(scenario=case["scenario"], law=case["law"], stop_time=case["stop"], step=case["step"],
                      diagnostic=case["diagnostic"], sets=case["sets"])
 if case["engine"] == "floor":
-    from cosim.floor import run_floor
+    try:  # a tree after issue #11: the floor units on the kernel
+        from cosim.bench.floor import run_floor
+    except ImportError:  # 4a9d2cd: cosim/floor.py
+        from cosim.floor import run_floor
     res = run_floor(run.system, run.stop_time, run.step)
 else:
     res = runner.simulate(run, Path("."), engine="inprocess")
