@@ -1,6 +1,6 @@
-"""Reference trajectories of commit 4a9d2cd's model code, for tests/test_baseline_trajectories.py.
+"""Reference trajectories of a commit's model code (tests/test_baseline_trajectories.py reads 7d95a65's).
 
-``python bench/baseline_trajectories.py [--commit 4a9d2cd] [--out tests/data/baseline_4a9d2cd.npz]`` extracts
+``python bench/baseline_trajectories.py [--commit 4a9d2cd] [--out tests/data/baseline_<commit>.npz]`` extracts
 ``fmus/`` and ``cosim/`` of the commit with ``git archive`` and runs, in child processes with that tree first on
 the path (its own floor and in-process engine, end to end):
 
@@ -35,7 +35,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "4a9d2cd"
-OUT = ROOT / "tests" / "data" / f"baseline_{BASELINE}.npz"
+OUT = ROOT / "tests" / "data" / f"baseline_{BASELINE}.npz"  # --out names another file
 
 #: Run name -> (scenario, law, step [s], stop time [s], engine, diagnostic, keep every n-th step).
 RUNS = {

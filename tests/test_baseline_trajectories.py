@@ -1,12 +1,13 @@
-"""The speed-ups of issue #12 keep the trajectories of 4a9d2cd's model code.
+"""The models keep the trajectories of commit 7d95a65, the first with the compiled hot path (issue #26).
 
-Reference data: tests/data/baseline_4a9d2cd.npz, written by ``python bench/baseline_trajectories.py`` from that
-commit's own fmus/ and cosim/ (git archive, run in a child process); it holds every recorded signal at every
-25th (V.A) / 100th (V.B) / 200th (V.B diagnostic) step and at the last 20 steps, with each signal's range over
-the whole run. Covered here:
+Reference data: tests/data/baseline_7d95a65.npz, written by ``python bench/baseline_trajectories.py --commit
+7d95a65 --out tests/data/baseline_7d95a65.npz`` from that commit's own fmus/ and cosim/ (git archive, run in a
+child process, its hot modules as Python: they give the compiled modules' bits, tests/test_native_paths.py); it
+holds every recorded signal at every 25th (V.A) / 100th (V.B) / 200th (V.B diagnostic) step and at the last 20
+steps, with each signal's range over the whole run. Covered here:
 
-- the parts whose arithmetic did not change (the plant's RK4 step with thrusts and with direct forces, the
-  allocation (62)-(64), the reference trajectories, the estimated aerodynamics): identical to the bit;
+- the parts (the plant's RK4 step with thrusts and with direct forces, the allocation (62)-(64), the reference
+  trajectories, the estimated aerodynamics): identical to the bit;
 - Sec V.A (mrac-pp, reproduction preset, 0-50 s at 5 ms, the floor), Sec V.B (mrac-pp-output, reproduction
   preset, 1 ms, to its stop at 11.51 s, the in-process engine) and the V.B ideal-actuation diagnostic over
   0-20 s: the same number of steps, the same stop, and every signal within 1e-9 of its range
@@ -15,8 +16,13 @@ the whole run. Covered here:
   where the speed is above 1e-12 m/s (``baseline_trajectories.deviation``): at hover the velocity is round-off
   (1e-32 m/s, within 1e-9 of its range like every signal) and alpha its atan2: 0, +pi or -pi.
 
-The whole 95 s diagnostic is compared by ``python bench/floor_speedup.py --cases vb1-ideal`` (minutes of the old
-code), and V.A at 1 ms by its ``va1`` case; both print the same distance.
+The one re-baseline of issue #26. Until 7d95a65 the reference was commit 4a9d2cd's code (before issue #12). The
+compiled path moved it in two ways: ``math.hypot`` became ``sqrt(x*x + y*y)`` (CPython's hypot is not the C
+library's), and the controller's held step adds in loops where numpy's BLAS summed in its own order. Measured
+against 4a9d2cd's trajectories by the same rule: va5 1.6e-10 of a range (K_norm), vb1 1.3e-9 (T_lower; the same
+11510 steps and the same stop, h_e = -12.1145), vbi 1.7e-8 (e_tilde[1]; the V.B loop is unstable and grows its
+round-off), the allocation 39 of 800 outputs 1 or 2 ulp apart. ``python bench/floor_speedup.py`` still prints
+each case's distance to 4a9d2cd's code run live.
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ from cosim import runner
 from cosim.bench.floor import run_floor
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT / "tests" / "data" / "baseline_4a9d2cd.npz"
+DATA = ROOT / "tests" / "data" / "baseline_7d95a65.npz"
 TOLERANCE = 1e-9
 
 sys.path.insert(0, str(ROOT / "bench"))
@@ -42,7 +48,9 @@ import baseline_trajectories as gen  # noqa: E402
 
 FLOOR = gen.FLOOR
 
-pytestmark = pytest.mark.skipif(not DATA.exists(), reason=f"{DATA} missing: run bench/baseline_trajectories.py")
+pytestmark = pytest.mark.skipif(
+    not DATA.exists(), reason=f"{DATA} missing: run bench/baseline_trajectories.py --commit 7d95a65"
+)
 
 
 @pytest.fixture(scope="module")
