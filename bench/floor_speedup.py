@@ -10,6 +10,7 @@ own code end to end, so that API changes between the two do not matter:
   loop); in this tree :func:`cosim.bench.floor.run_bare` (the floor units in a hand-written loop, the like of
   the old one; default) or, with ``--floor kernel``, :func:`cosim.bench.floor.run_floor` (the same units on
   the co-simulation kernel: the kernel's own cost included);
+- ``va1i``: ``va1`` through the tree's in-process engine (the FMUs' slave classes without FMI);
 - ``vb1``: Sec V.B (output tracking, mrac-pp-output, reproduction preset, h = 1 ms) through the tree's
   in-process engine (``cosim.runner.simulate(engine="inprocess")``: the slave classes without FMI); the run
   stops where it leaves its bound (about 11.5 s); ``vb1-ideal``: the ``ideal-actuation`` diagnostic, 0-95 s.
@@ -47,6 +48,7 @@ BASELINE = "4a9d2cd"
 CASES: dict[str, tuple[str, str, float, float, str, str | None]] = {
     "va5": ("state-tracking", "mrac-pp", 0.005, 50.0, "floor", None),
     "va1": ("state-tracking", "mrac-pp", 0.001, 50.0, "floor", None),
+    "va1i": ("state-tracking", "mrac-pp", 0.001, 50.0, "inprocess", None),
     "vb1": ("output-tracking", "mrac-pp-output", 0.001, 95.0, "inprocess", None),
     "vb1-ideal": ("output-tracking", "mrac-pp-output", 0.001, 95.0, "inprocess", "ideal-actuation"),
 }
