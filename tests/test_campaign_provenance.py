@@ -36,7 +36,7 @@ from cosim.cli import main
 from cosim.core.errors import TailsitterError
 from cosim.provenance import code_digest, fmu_build_hash, git_state, package_versions, project_version, source_hashes
 
-MODEL_LINE = "qbar_s = 0.5 * p.rho * (vx * vx + vz * vz) * p.S"
+MODEL_LINE = "0.5 * self.rho,"  # rho / 2 of the dynamic pressure, in PlantParameters.constants
 
 
 @pytest.fixture(scope="module")
