@@ -11,6 +11,10 @@ from fmus.packaging import build_all
 
 # Subprocesses the tests start (CLI runs, hosts) use one BLAS thread, as scripts/test.sh does.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# The FMUs the tests build carry their hot modules compiled for this interpreter only (empty: this one): each other
+# CPython found would add a compile per module and build on a machine whose cache is cold.
+# tests/test_native_build.py builds for every CPython found, as `tailsitter build` does.
+os.environ.setdefault("TAILSITTER_NATIVE_PYTHONS", "")
 
 
 @pytest.fixture(scope="session")

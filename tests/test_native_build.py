@@ -18,6 +18,7 @@ import sys
 import textwrap
 import venv
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -200,6 +201,14 @@ def simulate(python: str | Path, paths: list[Path], **env: str) -> dict:
 def hot_log(run: dict) -> list[list]:
     """The messages of a run about hot modules ([status, text])."""
     return [m for m in run["log"] if "hot modules" in m[1]]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def every_python() -> Iterator[None]:
+    """This module builds for every CPython found, as `tailsitter build` does (tests/conftest.py sets one)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.delenv("TAILSITTER_NATIVE_PYTHONS", raising=False)
+        yield
 
 
 @pytest.fixture(scope="module")
