@@ -19,8 +19,8 @@ being a plant (61) or (57) of the form (1):
 
 with V_g,i over K_g,i - K_e,i, i in {inner, outer}.
 
-:meth:`BlockLaws.rates` is these laws at one point; :meth:`BlockLaws.step` integrates them over a held
-communication step by RK4 (:mod:`.held_step`). The controller holds the gains as one matrix
+:meth:`BlockLaws.rates` is these laws at one point; the controller's hot module (:mod:`.core`) integrates them over
+a held communication step by RK4 (:mod:`.held_step`). The controller holds the gains as one matrix
 K = [blockdiag(K_inner, K_outer); K_g] (22 x 3, :func:`gain_matrix`), so that (7), (23) read
 u = [u_inner, u_outer] = K^T [pi_inner; pi_outer; e].
 """
@@ -34,7 +34,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .design import StateTrackingDesign
-from .held_step import Block, Group, StageForms, barrier_step
+from .held_step import Block, Group
 from .laws import BARRIER_SLOPE, BarrierViolation, lyapunov_e, lyapunov_g, pp_row
 from .parameters import ControllerParams
 
@@ -85,7 +85,6 @@ class BlockLaws:
     def __init__(self, design: StateTrackingDesign, p: ControllerParams) -> None:
         self.pp = p.law == "mrac-pp"
         self.form = p.pp_gradient
-        self._forms: StageForms | None = None
         self.B = design.B
         self.P = design.P
         self.P_transient = design.P_transient
@@ -120,10 +119,7 @@ class BlockLaws:
         self.norm_rows[6:8, INNER], self.norm_rows[8:, OUTER] = self.M[INNER, INNER], self.M[OUTER, OUTER]
         self._PB_lyapunov = self.P @ self.B  # the row e^T P B of (8)
         self._Gamma_pi = -np.concatenate((self.Gamma_inner, self.Gamma_outer))
-        self._pi_mask = np.zeros((N_PI, 3))  # the blocks of K_inner (column 1) and K_outer (columns 2-3) in K
-        self._pi_mask[:N_IN, 0], self._pi_mask[N_IN:, 1:] = 1.0, 1.0
         self._inverse_Gamma_g = 1.0 / np.asarray(self.Gamma_g, float)  # the inner product of V_g (26)
-        self._no_K_g = np.zeros((6, 3))
 
     # ------------------------------------------------------------------ gains
     def initial_gains(self, design: StateTrackingDesign, p: ControllerParams) -> np.ndarray:
@@ -209,38 +205,3 @@ class BlockLaws:
             w[J] = row / h
             dK_g[S, J] = -(2.0 * lyapunov_g(dK_g_err[S, J], Gamma_g) / h) * np.outer(Gamma_g * e[S], row)
         return np.concatenate((neg_gpi * w[columns], (self.mask * dK_g).ravel()))
-
-    # -------------------------------------------------------------- held step
-    def stage_matrix(self, E: np.ndarray, F: np.ndarray, weights: Sequence[float]) -> np.ndarray:
-        """The rows, applied to w, that :meth:`step` reads: E[j], F[j] map w to e(tau_j), eps(tau_j).
-
-        mrac-pp: the :class:`~.held_step.StageForms` of the barriers. mrac: the rates of (8) do not depend on
-        the gains, so their RK4 over the step is one linear map of w, sum_j weights_j (P B)^T E[j] (3 rows).
-        """
-        if self.pp:
-            args = (self.groups, self.blocks, self.M, self.P_transient, self._PB, self._MB, self.Gamma_g, self.form)
-            self._forms = StageForms(E, F, *args)
-            return self._forms.matrix
-        return sum(wt * (self._PB_lyapunov.T @ Ej) for wt, Ej in zip(weights, E, strict=True))
-
-    @property
-    def forms(self) -> StageForms | None:
-        """The stage forms the last :meth:`stage_matrix` built (None for mrac); keep them with its matrix."""
-        return self._forms
-
-    def step(
-        self, K: np.ndarray, y: np.ndarray, pi: np.ndarray, n: int, dt: float, forms: StageForms | None = None
-    ) -> np.ndarray:
-        """Increment of the gain matrix K over a held step: RK4 of :meth:`rates` on n substeps of dt.
-
-        ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``forms`` its :attr:`forms` (default:
-        the last built), ``pi`` = [pi_in; pi_out] (16). Raises BarrierViolation if h_e <= 0 at a stage point
-        (:mod:`.held_step`).
-        """
-        if not self.pp:  # (8): d/dt K_hat = -Gamma pi e^T P B, e linear in w at every stage point
-            s, dK_g = y, self._no_K_g
-        else:
-            D = K[N_PI:] - self._mask_K_e
-            args = (self.groups, self.blocks, self._inverse_Gamma_g, self._violation, n, dt)
-            s, dK_g = barrier_step(forms or self._forms, y, D, *args)
-        return np.concatenate(((self._Gamma_pi * pi)[:, None] * (self._pi_mask * s), dK_g))

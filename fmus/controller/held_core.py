@@ -89,7 +89,7 @@ class BarrierStep:
 
     def rows(self, points: int, sixth: float) -> int:
         """h, the row of (29), (30) and Gamma_g e at every stage point, and the RK4 sum of row / h into
-        :attr:`total` (Simpson's weights sixth [1, 4, 2, ..., 4, 1]): :func:`.held_step.barrier_rows`.
+        :attr:`total` (Simpson's weights sixth [1, 4, 2, ..., 4, 1], :mod:`.held_step`).
 
         Returns VIOLATION (:attr:`violation_h`, :attr:`violation_level`) at the first point and barrier where
         h <= 0, else OK. The row is (P B)^T eps - V_e h' (M B)^T (eps, or e for "lyapunov"), V_e = eps^T P eps / h.
@@ -162,7 +162,7 @@ class BarrierStep:
 
     def increment(self, substeps: int, dt: float) -> None:
         """The increment of K_g over the step by (30), (40) into :attr:`incr` (n x m), after :meth:`rows`, from
-        :attr:`D` = K_g - K_e (n x m, zero off the blocks): :func:`.held_step.rank_one_increment`.
+        :attr:`D` = K_g - K_e (n x m, zero off the blocks), :mod:`.held_step`.
 
         On a block (rows I, columns C), O_j = (Gamma_g e_j)_I row_j,C^T; ||D||^2 = sum_C 1/Gamma_g^T (D_C * D_C),
         <D, O_j> = e_j^T D_C row_j,C, summed over each barrier's blocks; RK4 (:meth:`rk4_rank_one`) gives beta
@@ -225,7 +225,7 @@ class BarrierStep:
 
     def rk4_rank_one(self, n0: float, g: int, substeps: int, dt: float) -> None:
         """RK4 of D' = c(tau) ||D|| O(tau) over the substeps on the coefficients beta_j of D in the basis O_j, from
-        ||D(t)||^2 = n0 and <D(t), O_j>, with the Gram entries of :meth:`gram`: :func:`.held_step.rk4_rank_one`
+        ||D(t)||^2 = n0 and <D(t), O_j>, with the Gram entries of :meth:`gram` (:mod:`.held_step`)
         (the norm is sqrt(max(., 0)))."""
         W = self.work
         S = self.stride

@@ -14,11 +14,9 @@ printed with the minus sign and is used as printed under both readings.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
-from .held_step import Block, Group, StageForms, barrier_step
+from .held_step import Block, Group
 from .laws import BARRIER_SLOPE, BarrierViolation, lyapunov_g, pp_row
 from .output_design import OutputTrackingDesign
 from .output_parameters import OutputParams
@@ -55,8 +53,6 @@ class OutputLaws:
         self.groups = (Group(slice(0, 9), slice(0, 3), self.level),)
         self.blocks = (Block(slice(0, 9), slice(0, 3), 0),)
         self._inverse_Gamma_g = 1.0 / np.asarray(self.Gamma_g, float)
-        self._forms: StageForms | None = None
-        self._no_K_g = np.zeros((9, 3))
 
     def initial_gains(self, design: OutputTrackingDesign, p: OutputParams) -> np.ndarray:
         """K~(t0) = K_hat0_scale K~_nominal; K~_g(t0) = K_g0_scale K~_e ("mrac-pp-output") or 0.
@@ -108,39 +104,3 @@ class OutputLaws:
             f"h_e = {h:.6g} <= 0 (e~^T M~ e~ = {level - h:.6g} >= kappa^2 = {level:.6g}): the error "
             f"left the constraint set (32), where the adaptive laws (39), (40) are undefined"
         )
-
-    # -------------------------------------------------------------- held step
-    def stage_matrix(self, E: np.ndarray, F: np.ndarray, weights: Sequence[float]) -> np.ndarray:
-        """The rows, applied to w, that :meth:`step` reads: E[j], F[j] map w to e~(tau_j), eps~(tau_j).
-
-        "mrac-pp-output": the :class:`~.held_step.StageForms` of the barrier (68). "mrac-output": the rate of
-        (16) does not depend on the gains, so its RK4 over the step is one linear map of w,
-        sum_j weights_j (P_y B~)^T E[j] (3 rows).
-        """
-        if self.pp:
-            PB, MB = self.P_tr @ self.B, self.M @ self.B
-            args = (self.groups, self.blocks, self.M, self.P_tr, PB, MB, self.Gamma_g, self.form)
-            self._forms = StageForms(E, F, *args)
-            return self._forms.matrix
-        return sum(wt * (self.PyB.T @ Ej) for wt, Ej in zip(weights, E, strict=True))
-
-    @property
-    def forms(self) -> StageForms | None:
-        """The stage forms the last :meth:`stage_matrix` built (None for mrac-output); keep them with its matrix."""
-        return self._forms if self.pp else None
-
-    def step(
-        self, K: np.ndarray, y: np.ndarray, pi: np.ndarray, n: int, dt: float, forms: StageForms | None = None
-    ) -> np.ndarray:
-        """Increment of [K~; K~_g] (19 x 3) over a held step: RK4 of :meth:`rates` on n substeps of dt.
-
-        ``y`` = :meth:`stage_matrix` (of this step length) applied to w, ``forms`` its :attr:`forms` (default:
-        the last built), ``pi`` the regressor (15) held. Raises BarrierViolation if h_e <= 0 at a stage point
-        (:mod:`.held_step`).
-        """
-        if self._forms is None or not self.pp:  # (16): d/dt K~ = sign Gamma~ pi e~^T P_y B~
-            s, dK_g = y, self._no_K_g
-        else:
-            args = (self.groups, self.blocks, self._inverse_Gamma_g, self._violation, n, dt)
-            s, dK_g = barrier_step(forms or self._forms, y, K[10:] - self.K_e, *args)
-        return np.concatenate(((self.sign * self.Gamma * pi)[:, None] * s, dK_g))

@@ -30,7 +30,6 @@ import numpy as np
 
 from ..common.integrate import substeps
 from .extended_design import build_design, pitch_dead_zone_center
-from .held_step import StageForms, rk4_weights, stage_times
 from .hot import held_core, output_core
 from .laws import BarrierViolation
 from .output_design import OUTPUT_ROWS
@@ -74,13 +73,6 @@ class OutputTrackingController:
         self._trim = d.x_trim  # 0 for the paper's design: x_p as is
         self._theta_ref = d.theta_reference  # None: (13) is driven by theta_cmd (58), as printed
         self._feed = p.D_p @ np.linalg.pinv(d.B_p) if p.output_y == "model" else None
-        # x = [e_y,I; x_p - x_trim] (12) = [s + feed (x_p - x_p(t0)); x_p - x_trim]
-        # from [x_p - x_trim; s; x_p - x_p(t0)] (the reference formula of _stage_matrix)
-        self._x_of = np.zeros((9, 15))
-        self._x_of[3:, :6], self._x_of[:3, 6:9] = np.eye(6), np.eye(3)
-        if self._feed is not None:
-            self._x_of[:3, 9:] = self._feed
-        self._stage: dict[tuple[float, int], tuple[np.ndarray, float, StageForms | None]] = {}
         self._points = 3  # stage points the barrier's work buffer holds (2 n + 1)
         PB, MB = laws.P_tr @ laws.B, laws.M @ laws.B
         shape = [0, 9, 0, 3, 0, 0, 0, 0, 0, 9, 0, 3, 0, 0, 0, 0, 0, 0]
@@ -298,37 +290,6 @@ class OutputTrackingController:
         return dict(zip(BUFFER, out.tolist(), strict=True))
 
     # ---------------------------------------------------------------- advance
-    def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, float, StageForms | None]:
-        """The rows of :meth:`OutputLaws.stage_matrix`, applied to w at a step of length h, the length of half a
-        substep and the law's stage forms of that matrix: the reference formula tests/test_held_step.py checks
-        against RK4 of :meth:`OutputLaws.rates` (the step itself is the core's).
-
-        w = [x_p - x_trim; s; x_p - x_p(t0); x~_ref(t); e~_tr(t); y_ref; C_p x_p - y_cmd] (39). x(tau) = x(t) +
-        (tau - t) [C_p x_p - y_cmd; 0] (s is linear in time), e~(tau_j) = x(tau_j) - Phi_j x~_ref - Gamma_j y_ref
-        and eps~(tau_j) = e~(tau_j) - Phi_tr,j e~_tr (e~_tr held for the classical law), with the exact
-        transitions of (13) and (41). y_ref is y_cmd, except under a design with a theta_reference
-        (:mod:`.extended_design`), where (13) is driven by [theta_reference, x_user, z_user].
-        """
-        key = (h, n)
-        hit = self._stage.get(key)
-        if hit is None:
-            base, lift = np.zeros((9, 39)), np.zeros((9, 39))  # x(t) and d/dt x = [C_p x_p - y_cmd; 0]
-            base[:, :15] = self._x_of
-            lift[:3, 36:] = np.eye(3)
-            I9 = np.eye(9)
-            E, F = [], []
-            for tau in stage_times(h, n):
-                Phi, Gam = self._ref.transition(tau)
-                Ej = base + tau * lift
-                Ej[:, 15:24], Ej[:, 33:36] = -Phi, -Gam
-                Fj = Ej.copy()
-                Fj[:, 24:33] = -self._tr.transition(tau)[0] if self.laws.pp else -I9
-                E.append(Ej)
-                F.append(Fj)
-            law = self.laws.stage_matrix(np.array(E), np.array(F), rk4_weights(n, h / n))
-            hit = self._stage[key] = (law, 0.5 * h / n, self.laws.forms)
-        return hit
-
     def _install(self, h: float) -> None:
         """Give the core the transitions of half a substep of the step length h (cached there per h)."""
         n = substeps(h, self.params.common.h_max_ctrl)

@@ -27,7 +27,6 @@ import numpy as np
 from ..common.integrate import substeps
 from .block_laws import BlockLaws, gain_matrix, unpack
 from .design import build_design, check_inside
-from .held_step import StageForms, rk4_weights, stage_times
 from .hot import core, held_core
 from .laws import BarrierViolation
 from .parameters import ControllerParams
@@ -100,7 +99,6 @@ class StateTrackingController:
         self.laws = laws = BlockLaws(d, p)
         self._ref = HeldInputStepper(d.A_ref, d.B_ref)
         self._tr = HeldInputStepper(d.A_transient)
-        self._forms: dict[tuple[float, int], tuple[np.ndarray, int, np.ndarray, StageForms | None]] = {}
         groups, blocks = laws.groups, laws.blocks
         shape = [0] * 18
         for k, g in enumerate(groups):
@@ -319,29 +317,6 @@ class StateTrackingController:
         return result
 
     # ---------------------------------------------------------------- advance
-    def _stage_matrix(self, h: float, n: int) -> tuple[np.ndarray, int, np.ndarray, StageForms | None]:
-        """The numpy forms of the held step of length h (:meth:`BlockLaws.stage_matrix`), with its rows, the
-        transition of half a substep and the stage forms: the reference formula tests/test_held_step.py checks
-        against RK4 of :meth:`BlockLaws.rates` (the step itself is the core's).
-
-        w = [x_p; x_ref(t); e_tr(t); r] (21): e(tau_j) = x_p - Phi_j x_ref - Gamma_j r, eps(tau_j) = e(tau_j) -
-        Phi_tr,j e_tr (e_tr held for mrac), Phi_j, Gamma_j and Phi_tr,j the exact transitions of (3) and (31).
-        """
-        key = (h, n)
-        hit = self._forms.get(key)
-        if hit is None:
-            I, Z = np.eye(6), np.zeros((6, 6))
-            E, F = [], []
-            for tau in stage_times(h, n):
-                Phi, Gam = self._ref.transition(tau)
-                Phi_tr = self._tr.transition(tau)[0] if self.laws.pp else I
-                E.append(np.hstack((I, -Phi, Z, -Gam)))
-                F.append(np.hstack((I, -Phi, -Phi_tr, -Gam)))
-            law = self.laws.stage_matrix(np.array(E), np.array(F), rk4_weights(n, h / n))
-            half = np.eye(15)
-            hit = self._forms[key] = (law, len(law), half, self.laws.forms)
-        return hit
-
     def _install(self, h: float) -> None:
         """Give the core the transitions of half a substep of the step length h (cached there per h)."""
         n = substeps(h, self.params.h_max_ctrl)
