@@ -32,6 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("folders", nargs=2, type=Path, help="two campaign folders of the same samples")
     p.add_argument("--out", type=Path, required=True, help="PNG to write")
     p.add_argument("--title", default="Sec V.A with an unknown payload, MRAC-PP at 1 ms, still air")
+    p.add_argument("--ymax", type=float, default=1e3, help="top of the axis; larger ratios are drawn on it as ^")
     args = p.parse_args(argv)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     for ax, folder in zip(axes, args.folders, strict=True):
@@ -41,17 +42,19 @@ def main(argv: list[str] | None = None) -> int:
         preset = (folder / "spec.toml").read_text().split('preset = "', 1)[1].split('"', 1)[0]
         lo, hi = wilson_interval(int((~kept).sum()), len(rows))
         ax.scatter(rows["plant.m"][kept], rows["bound_ratio_max"][kept], s=12, label="kept its bound")
-        ax.scatter(
-            rows["plant.m"][~kept],
-            rows["bound_ratio_max"][~kept],
-            s=18,
-            marker="x",
-            color="tab:red",
-            label="violated or stopped",
-        )
+        ratio = rows["bound_ratio_max"]
+        over = ~kept & (ratio > args.ymax)
+        lost = ~kept & ~over
+        ax.scatter(rows["plant.m"][lost], ratio[lost], s=18, marker="x", color="tab:red", label="violated or stopped")
+        if over.any():
+            label = f"violated, ratio > {args.ymax:g} ({int(over.sum())}), drawn at {args.ymax:g}"
+            ax.scatter(
+                rows["plant.m"][over], [args.ymax] * int(over.sum()), s=24, marker="^", color="tab:red", label=label
+            )
         ax.axhline(1.0, color="k", lw=1)
         ax.axvline(2.0, color="0.5", lw=0.8, ls="--")
         ax.set_yscale("log")
+        ax.set_ylim(top=args.ymax * 1.5)
         ax.set_xlabel("true mass m [kg] (the controller's: 2 kg, dashed)")
         label = "this project's extension, not the paper" if preset == "payload" else "the paper's law"
         ax.set_title(
