@@ -150,12 +150,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tailsitter: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of stdout went away (| head): not an error of ours, nothing to say
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # Python would fail again flushing stdout at exit
+        return EXIT_PIPE
     except Exception:  # noqa: BLE001 - a bug: shown whole, never as if the user had erred
         traceback.print_exc()
         print(bug_line(), file=sys.stderr)
         return EXIT_BUG
 
 
+#: Exit status when stdout's reader closed it (a shell's 128 + SIGPIPE).
+EXIT_PIPE = 141
 #: Exit status of an unexpected exception (EX_SOFTWARE, sysexits.h): not 2, which says the input was wrong.
 EXIT_BUG = 70
 

@@ -202,7 +202,8 @@ def add_model_options(p: argparse.ArgumentParser, stop_help: str) -> None:
     p.add_argument(
         "--preset",
         default=None,
-        help="literal, reproduction or extended (this project's extension; default: reproduction)",
+        help="literal, reproduction, or an extension of this project's: extended (Sec V.B), payload (Sec V.A); "
+        "default: reproduction",
     )
     p.add_argument("--without", action="append", default=[], metavar="DEVIATION", help="revert one deviation")
     p.add_argument("--controller", default=None, help="replace the controller component by this FMU")
