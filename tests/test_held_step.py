@@ -61,7 +61,7 @@ def test_alternating_step_lengths_use_each_steps_own_cached_forms(kind: str) -> 
             return c, lambda c: c._matrices.clear()
         c = OutputTrackingController(_extended("mrac-pp-output"))
         c.start(0.0, dict(x=0.0, z=0.0, vx=0.0, vz=0.0, theta=math.pi / 2, q=0.0))
-        return c, lambda c: c._forms.clear()
+        return c, lambda c: c._matrices.clear()
 
     plant = PLANT if kind == "state" else dict(x=0.03, z=-0.02, vx=0.2, vz=-0.05, theta=1.57, q=0.01)
     (cached, _), (fresh, forget) = make(), make()

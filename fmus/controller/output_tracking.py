@@ -21,14 +21,13 @@ e_y,I = s + D_p B_p^+ (x_p - x_p(t0)), exact, with no derivative.
 
 from __future__ import annotations
 
-import copy
 from array import array
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import numpy as np
 
 from ..common.integrate import substeps
+from .core_holder import CoreHolder
 from .extended_design import build_design, pitch_dead_zone_center
 from .hot import held_core, output_core
 from .laws import BarrierViolation
@@ -36,7 +35,7 @@ from .output_design import OUTPUT_ROWS
 from .output_laws import OutputLaws, unpack_output
 from .output_parameters import OutputParams
 from .reference_model import HeldInputStepper
-from .state_tracking import INPUTS, OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, _read, _Transitions, plant_vector
+from .state_tracking import INPUTS, OUTPUTS, PLANT_INPUTS, REFERENCE_INPUTS, _read, plant_vector
 
 _ROWS = list(OUTPUT_ROWS)
 E_TILDE_OUTPUTS = tuple(f"e_tilde[{i + 1}]" for i in range(9))
@@ -55,7 +54,7 @@ def integral_trim(K_LQR: np.ndarray, x_p: np.ndarray) -> np.ndarray:
     return -np.linalg.solve(K_LQR[:, :3], K_LQR[:, 3:] @ x_p)
 
 
-class OutputTrackingController:
+class OutputTrackingController(CoreHolder):
     """Pure-Python controller of Sec IV.E with the laws of Thm II.2 ("mrac-output") or III.2 ("mrac-pp-output").
 
     Same protocol as :class:`.state_tracking.StateTrackingController`: :meth:`start`, :meth:`outputs` (or
@@ -92,32 +91,13 @@ class OutputTrackingController:
         #: The hot core: state and step (:mod:`.output_core`), compiled or as Python.
         self._core_args = (flags, array("d", consts), array("d", core_mats))
         self._classes = (held_core.BarrierStep, output_core.OutputCore)
-        self.core = self._new_core()
-        self._forms = _Transitions(self.core)  # the step lengths the core has the transitions of
+        self._hold_core()
         self._inp = array("d", bytes(8 * len(INPUTS)))
         self._out = array("d", bytes(8 * len(BUFFER)))
         self._state = array("d", bytes(8 * 84))
         self.started = False
         self.k = laws.initial_gains(d, p)
         self.t = 0.0
-
-    def _new_core(self) -> Any:
-        """A core (and its barrier step) of the classes this controller was built with, compiled or Python."""
-        barrier_class, core_class = self._classes
-        return core_class(*self._core_args, barrier_class(*self._barrier_args, self._work(self._points)))
-
-    def __deepcopy__(self, memo: dict) -> OutputTrackingController:
-        """A copy with its own core in the same state (the core's C storage does not pickle)."""
-        new = object.__new__(type(self))
-        memo[id(self)] = new
-        skip = ("core", "_forms", "_inp", "_out")
-        new.__dict__.update({k: copy.deepcopy(v, memo) for k, v in self.__dict__.items() if k not in skip})
-        new.core = new._new_core()
-        new.core.assign(self.core)
-        new._forms = _Transitions(new.core)
-        new._forms.update(self._forms)
-        new._inp, new._out = array("d", self._inp), array("d", self._out)
-        return new
 
     def _work(self, points: int) -> array:
         return array("d", bytes(8 * (3 * 9 + 2 * 3 + 6) * points))
@@ -296,7 +276,7 @@ class OutputTrackingController:
         Phi, Gam = self._ref.transition(0.5 * h / n)
         Phi_tr = self._tr.transition(0.5 * h / n)[0] if self.laws.pp else np.eye(9)
         self.core.install(h, n, *(array("d", np.ravel(a).tolist()) for a in (Phi, Gam, Phi_tr)))
-        self._forms[h] = n
+        self._matrices[h] = n
         if 2 * n + 1 > self._points:
             self._points = 2 * n + 1
             self.core.barrier.reserve(self._work(self._points))

@@ -17,15 +17,14 @@ call each into the core, on flat buffers (:data:`INPUTS`, :data:`BUFFER`).
 
 from __future__ import annotations
 
-import copy
 from array import array
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import numpy as np
 
 from ..common.integrate import substeps
 from .block_laws import BlockLaws, gain_matrix, unpack
+from .core_holder import CoreHolder
 from .design import build_design, check_inside
 from .hot import core, held_core
 from .laws import BarrierViolation
@@ -73,19 +72,7 @@ def error_outputs(e: Sequence[float]) -> dict[str, float]:
     return {name: float(v) for name, v in zip(ERROR_OUTPUTS, e, strict=True)}
 
 
-class _Transitions(dict):
-    """The step lengths installed in the core (h -> n substeps); clear() empties the core's cache too."""
-
-    def __init__(self, core_: object) -> None:
-        super().__init__()
-        self._core = core_
-
-    def clear(self) -> None:
-        super().clear()
-        self._core.forget()  # type: ignore[attr-defined]
-
-
-class StateTrackingController:
+class StateTrackingController(CoreHolder):
     """Pure-Python controller of Sec IV with the laws of Thm II.1 ("mrac") or Thm III.1 ("mrac-pp").
 
     Build it from :class:`ControllerParams` (the hypotheses of the law are checked here and refused with
@@ -123,32 +110,13 @@ class StateTrackingController:
         #: The hot core: state and step (:mod:`.core`), compiled or as Python.
         self._core_args = ([int(laws.pp), len(groups)], array("d", consts), array("d", mats))
         self._classes = (held_core.BarrierStep, core.StateCore)
-        self.core = self._new_core()
-        self._matrices = _Transitions(self.core)  # the step lengths the core has the transitions of
+        self._hold_core()
         self._inp = array("d", bytes(8 * len(INPUTS)))
         self._out = array("d", bytes(8 * len(BUFFER)))
         self._zeta_k = (array("d", bytes(8 * 12)), array("d", bytes(8 * 45)))
         self.started = False
         self.k = laws.initial_gains(d, p)
         self.t = 0.0
-
-    def _new_core(self) -> Any:
-        """A core (and its barrier step) of the classes this controller was built with, compiled or Python."""
-        barrier_class, core_class = self._classes
-        return core_class(*self._core_args, barrier_class(*self._barrier_args, self._work(self._points)))
-
-    def __deepcopy__(self, memo: dict) -> StateTrackingController:
-        """A copy with its own core in the same state (the core's C storage does not pickle)."""
-        new = object.__new__(type(self))
-        memo[id(self)] = new
-        skip = ("core", "_matrices", "_inp", "_out")
-        new.__dict__.update({k: copy.deepcopy(v, memo) for k, v in self.__dict__.items() if k not in skip})
-        new.core = new._new_core()
-        new.core.assign(self.core)
-        new._matrices = _Transitions(new.core)
-        new._matrices.update(self._matrices)
-        new._inp, new._out = array("d", self._inp), array("d", self._out)
-        return new
 
     def _work(self, points: int) -> array:
         return array("d", bytes(8 * (3 * 6 + 2 * 3 + 6) * points))
